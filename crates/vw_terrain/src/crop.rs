@@ -1,0 +1,253 @@
+//! The vehicle-centred, heading-aligned local elevation crop fed to the policy and the
+//! naive planner. Hot code: called at every control step of every environment.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, TerrainError};
+use crate::heightmap::Heightmap;
+
+/// A planar pose: position in metres, heading in radians (counter-clockwise from +x).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose2 {
+    /// x (m).
+    pub x: f32,
+    /// y (m).
+    pub y: f32,
+    /// Heading (rad).
+    pub yaw: f32,
+}
+
+impl Pose2 {
+    /// A pose at `(x, y)` facing `yaw`.
+    pub fn new(x: f32, y: f32, yaw: f32) -> Self {
+        Self { x, y, yaw }
+    }
+}
+
+/// What a crop cell that falls off the map reads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OffMap {
+    /// The height of the nearest point on the map's edge.
+    Clamp,
+    /// A fixed absolute height in metres (then made relative like every cell).
+    Height(f32),
+}
+
+/// Shape of the local crop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CropConfig {
+    /// Cells per side. Default 64.
+    pub size: usize,
+    /// Cell spacing (m). Default 0.02, so the crop covers 1.28 m x 1.28 m.
+    pub cell_size: f32,
+    /// Value of cells off the map. Default `Height(0.0)`: the floor of generated courses.
+    pub off_map: OffMap,
+}
+
+impl Default for CropConfig {
+    fn default() -> Self {
+        Self {
+            size: 64,
+            cell_size: 0.02,
+            off_map: OffMap::Height(0.0),
+        }
+    }
+}
+
+/// Samples local elevation crops.
+///
+/// Layout of the output, `size * size` values row-major: row 0 is the front-most row
+/// (ahead of the vehicle, +x in its frame), column 0 the left-most (+y): the crop reads
+/// like an image of the ground with the heading pointing up. Cell `(r, c)` is centred at
+/// vehicle-frame offset `((h - r) * cell, (h - c) * cell)` with `h = (size - 1) / 2`, so
+/// the pose lies at the crop's centre. Values are bilinear heights minus `reference`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CropSampler {
+    config: CropConfig,
+}
+
+impl CropSampler {
+    /// A sampler for `config` (validated once here, not per crop).
+    pub fn new(config: CropConfig) -> Result<Self> {
+        if config.size < 2 {
+            return Err(TerrainError::invalid(
+                "size",
+                config.size,
+                "a crop needs at least 2 x 2 cells",
+            ));
+        }
+        if !(config.cell_size.is_finite() && config.cell_size > 0.0) {
+            return Err(TerrainError::invalid(
+                "cell_size",
+                config.cell_size,
+                "must be finite and > 0",
+            ));
+        }
+        if let OffMap::Height(h) = config.off_map
+            && !h.is_finite()
+        {
+            return Err(TerrainError::invalid("off_map", h, "must be finite"));
+        }
+        Ok(Self { config })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &CropConfig {
+        &self.config
+    }
+
+    /// Number of values in one crop (`size * size`).
+    pub fn len(&self) -> usize {
+        self.config.size * self.config.size
+    }
+
+    /// Always false: a crop has at least 4 cells.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Samples a crop into a fresh vector.
+    pub fn sample(&self, map: &Heightmap, pose: Pose2, reference: f32) -> Result<Vec<f32>> {
+        let mut out = vec![0.0; self.len()];
+        self.sample_into(map, pose, reference, &mut out)?;
+        Ok(out)
+    }
+
+    /// Samples a crop into `out` (length `size * size`) without allocating.
+    pub fn sample_into(
+        &self,
+        map: &Heightmap,
+        pose: Pose2,
+        reference: f32,
+        out: &mut [f32],
+    ) -> Result<()> {
+        if out.len() != self.len() {
+            return Err(TerrainError::invalid(
+                "out",
+                out.len(),
+                "buffer length must be size * size",
+            ));
+        }
+        if !(pose.x.is_finite()
+            && pose.y.is_finite()
+            && pose.yaw.is_finite()
+            && reference.is_finite())
+        {
+            return Err(TerrainError::invalid(
+                "pose",
+                format!("{pose:?}, reference {reference}"),
+                "must be finite",
+            ));
+        }
+        let n = self.config.size;
+        let grid = GridFrame::new(map, pose, &self.config);
+        let last = [(map.nx() - 1) as f32, (map.ny() - 1) as f32];
+        let corners = [(0, 0), (0, n - 1), (n - 1, 0), (n - 1, n - 1)];
+        let inside = corners.iter().all(|&(r, c)| {
+            let [gx, gy] = grid.at(r, c);
+            (0.0..=last[0]).contains(&gx) && (0.0..=last[1]).contains(&gy)
+        });
+        if inside {
+            sample_inside(map, &grid, n, reference, out);
+        } else {
+            sample_with_edges(map, &grid, n, reference, self.config.off_map, out);
+        }
+        Ok(())
+    }
+}
+
+/// Crop cell `(r, c)` in the heightmap's fractional grid coordinates: an affine map
+/// `g = origin + r * d_row + c * d_col`.
+struct GridFrame {
+    origin: [f32; 2],
+    d_row: [f32; 2],
+    d_col: [f32; 2],
+}
+
+impl GridFrame {
+    fn new(map: &Heightmap, pose: Pose2, cfg: &CropConfig) -> Self {
+        let [dx, dy] = map.cell_size();
+        let [x0, y0] = map.min_corner();
+        let (sin, cos) = pose.yaw.sin_cos();
+        let half = (cfg.size - 1) as f32 * 0.5 * cfg.cell_size;
+        // Forward (cos, sin) and left (-sin, cos); cell (0, 0) is front-left.
+        let wx = pose.x + (cos - sin) * half;
+        let wy = pose.y + (sin + cos) * half;
+        Self {
+            origin: [(wx - x0) / dx, (wy - y0) / dy],
+            d_row: [-cos * cfg.cell_size / dx, -sin * cfg.cell_size / dy],
+            d_col: [sin * cfg.cell_size / dx, -cos * cfg.cell_size / dy],
+        }
+    }
+
+    #[inline]
+    fn at(&self, r: usize, c: usize) -> [f32; 2] {
+        let (r, c) = (r as f32, c as f32);
+        [
+            self.origin[0] + r * self.d_row[0] + c * self.d_col[0],
+            self.origin[1] + r * self.d_row[1] + c * self.d_col[1],
+        ]
+    }
+}
+
+/// Bilinear sample at fractional grid coordinates already known to lie on the map.
+#[inline(always)]
+fn bilinear(h: &[f32], nx: usize, max_ix: usize, max_iy: usize, gx: f32, gy: f32) -> f32 {
+    let ix = (gx as usize).min(max_ix);
+    let iy = (gy as usize).min(max_iy);
+    let (tx, ty) = (gx - ix as f32, gy - iy as f32);
+    let i = iy * nx + ix;
+    let row0 = &h[i..i + 2];
+    let row1 = &h[i + nx..i + nx + 2];
+    let bottom = row0[0] + (row0[1] - row0[0]) * tx;
+    let top = row1[0] + (row1[1] - row1[0]) * tx;
+    bottom + (top - bottom) * ty
+}
+
+/// Fast path: the whole crop lies on the map, no per-cell checks.
+fn sample_inside(map: &Heightmap, grid: &GridFrame, n: usize, reference: f32, out: &mut [f32]) {
+    let (h, nx) = (map.heights(), map.nx());
+    let (max_ix, max_iy) = (nx - 2, map.ny() - 2);
+    for (r, row) in out.chunks_exact_mut(n).enumerate() {
+        let [mut gx, mut gy] = grid.at(r, 0);
+        for v in row {
+            *v = bilinear(h, nx, max_ix, max_iy, gx.max(0.0), gy.max(0.0)) - reference;
+            gx += grid.d_col[0];
+            gy += grid.d_col[1];
+        }
+    }
+}
+
+/// General path: cells off the map follow the [`OffMap`] policy.
+fn sample_with_edges(
+    map: &Heightmap,
+    grid: &GridFrame,
+    n: usize,
+    reference: f32,
+    off: OffMap,
+    out: &mut [f32],
+) {
+    let (h, nx) = (map.heights(), map.nx());
+    let (max_ix, max_iy) = (nx - 2, map.ny() - 2);
+    let last = [(nx - 1) as f32, (map.ny() - 1) as f32];
+    for (r, row) in out.chunks_exact_mut(n).enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let [gx, gy] = grid.at(r, c);
+            let on_map = (0.0..=last[0]).contains(&gx) && (0.0..=last[1]).contains(&gy);
+            *v = match (on_map, off) {
+                (true, _) => bilinear(h, nx, max_ix, max_iy, gx, gy),
+                (false, OffMap::Clamp) => bilinear(
+                    h,
+                    nx,
+                    max_ix,
+                    max_iy,
+                    gx.clamp(0.0, last[0]),
+                    gy.clamp(0.0, last[1]),
+                ),
+                (false, OffMap::Height(value)) => value,
+            } - reference;
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Terrain for Vertiwheel: heightmaps on regular grids and everything that makes them.
+//!
+//! - [`Heightmap`]: heights in metres over an x/y extent, bilinear height/normal queries.
+//! - [`image_io`]: 8-bit BMP and 8/16-bit PNG in and out, with the paper's linear
+//!   darkest-to-lightest mapping.
+//! - [`Scan`]: real testbed scans, with no-data filling and rock-field cropping.
+//! - [`generator`]: seeded rugged-terrain generators (boulder field, scan patches).
+//! - [`curriculum`]: the paper's eq. 1 stage blending.
+//! - [`CropSampler`]: the vehicle-centred, heading-aligned local elevation crop.
+//! - [`TerrainPreset`]: terrains as named data files.
+//!
+//! Conventions: metres and radians; the map is centred on the origin; grid row 0 is the
+//! minimum y (an image's *bottom* row).
+
+mod assets;
+pub mod crop;
+pub mod curriculum;
+mod error;
+pub mod generator;
+mod heightmap;
+pub mod image_io;
+pub mod inpaint;
+pub mod preset;
+pub mod scan;
+mod stats;
+
+pub use assets::{ASSET_DIR_ENV, asset_dir};
+pub use crop::{CropConfig, CropSampler, OffMap, Pose2};
+pub use curriculum::{Curriculum, blend, interpolate};
+pub use error::{Result, TerrainError};
+pub use generator::{RockFieldConfig, ScanPatchConfig, generate_rock_field, generate_scan_patches};
+pub use heightmap::Heightmap;
+pub use image_io::{
+    BitDepth, GrayImage, HeightRange, ImageGeometry, load_heightmap, save_heightmap,
+};
+pub use preset::{ScanSet, TerrainPreset, TerrainSource};
+pub use scan::{PixelRect, Scan, ScanConfig};
+pub use stats::HeightmapStats;
