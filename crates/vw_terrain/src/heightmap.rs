@@ -261,10 +261,12 @@ struct BilinearCell {
 }
 
 impl BilinearCell {
+    /// Weighted form, so grid samples come back exactly (no `a + (b - a)` rounding).
     fn height(&self) -> f32 {
-        let bottom = self.h00 + (self.h10 - self.h00) * self.tx;
-        let top = self.h01 + (self.h11 - self.h01) * self.tx;
-        bottom + (top - bottom) * self.ty
+        let (tx, ty) = (self.tx, self.ty);
+        let bottom = self.h00 * (1.0 - tx) + self.h10 * tx;
+        let top = self.h01 * (1.0 - tx) + self.h11 * tx;
+        bottom * (1.0 - ty) + top * ty
     }
 
     fn gradient(&self) -> [f32; 2] {

@@ -46,6 +46,11 @@ impl HeightRange {
     pub fn span(&self) -> f32 {
         self.max - self.min
     }
+
+    /// The height at fraction `t` of the range; exactly `min` at 0 and `max` at 1.
+    pub fn height_of(&self, t: f32) -> f32 {
+        self.min * (1.0 - t) + self.max * t
+    }
 }
 
 /// How an image is laid onto the world: horizontal extent and vertical range.
@@ -194,12 +199,12 @@ impl GrayImage {
     pub fn to_heightmap(&self, geometry: &ImageGeometry) -> Result<Heightmap> {
         geometry.validate()?;
         let range = geometry.height_range;
-        let scale = range.span() / f32::from(self.depth.max_value());
+        let full = f32::from(self.depth.max_value());
         let mut heights = Vec::with_capacity(self.pixels.len());
         // Heightmap row 0 is minimum y = the image's bottom row.
         for row in (0..self.height).rev() {
             let line = &self.pixels[row * self.width..(row + 1) * self.width];
-            heights.extend(line.iter().map(|&p| range.min + f32::from(p) * scale));
+            heights.extend(line.iter().map(|&p| range.height_of(f32::from(p) / full)));
         }
         Heightmap::new(self.width, self.height, geometry.extent, heights)
     }

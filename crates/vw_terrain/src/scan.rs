@@ -141,11 +141,11 @@ impl Scan {
         // Work in image layout (row 0 = top), then hand over to the heightmap.
         let (w, h) = (image.width(), image.height());
         let range = config.geometry.height_range;
-        let scale = range.span() / f32::from(image.depth().max_value());
+        let full = f32::from(image.depth().max_value());
         let mut values: Vec<f32> = image
             .pixels()
             .iter()
-            .map(|&p| range.min + f32::from(p) * scale)
+            .map(|&p| range.height_of(f32::from(p) / full))
             .collect();
         // Fill inside the field only, from field data only: the floor around the field
         // (also pixel 0) must not bleed into it.

@@ -1,0 +1,133 @@
+//! The local elevation crop against analytic surfaces.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::f32::consts::FRAC_PI_2;
+
+use vw_terrain::{CropConfig, CropSampler, Heightmap, OffMap, Pose2, TerrainPreset, asset_dir};
+
+const N: usize = 64;
+const CELL: f32 = 0.02;
+
+fn sampler() -> CropSampler {
+    CropSampler::new(CropConfig::default()).unwrap()
+}
+
+/// Vehicle-frame offset of crop cell (r, c): row 0 ahead, column 0 to the left.
+fn local(r: usize, c: usize) -> (f32, f32) {
+    let h = (N - 1) as f32 / 2.0;
+    ((h - r as f32) * CELL, (h - c as f32) * CELL)
+}
+
+#[test]
+fn crop_of_a_rotated_plane_matches_the_analytic_heights() {
+    // z = a x + b y + c: bilinear interpolation is exact on planes.
+    let (a, b, c) = (0.3f32, -0.2f32, 0.4f32);
+    let map = Heightmap::from_fn(401, 301, [4.0, 3.0], |x, y| a * x + b * y + c).unwrap();
+    for &(px, py, yaw) in &[
+        (0.0f32, 0.0f32, 0.0f32),
+        (0.4, -0.2, 0.7),
+        (-0.5, 0.1, -2.4),
+    ] {
+        let reference = 0.25;
+        let crop = sampler()
+            .sample(&map, Pose2::new(px, py, yaw), reference)
+            .unwrap();
+        let (s, co) = yaw.sin_cos();
+        for r in 0..N {
+            for col in 0..N {
+                let (f, l) = local(r, col);
+                let (x, y) = (px + co * f - s * l, py + s * f + co * l);
+                let expect = a * x + b * y + c - reference;
+                let got = crop[r * N + col];
+                assert!(
+                    (got - expect).abs() < 1e-4,
+                    "pose ({px},{py},{yaw}) cell ({r},{col}): {got} vs {expect}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn slope_ahead_reads_uphill_in_front_rows() {
+    // Ground rising along +y; a vehicle facing +y must see it rise toward row 0.
+    let map = Heightmap::from_fn(201, 201, [2.0, 2.0], |_, y| 0.5 * y).unwrap();
+    let crop = sampler()
+        .sample(&map, Pose2::new(0.0, 0.0, FRAC_PI_2), 0.0)
+        .unwrap();
+    assert!(crop[0] > crop[(N - 1) * N]);
+    assert!(
+        (crop[0] - crop[N - 1]).abs() < 1e-5,
+        "a row across the slope is level"
+    );
+}
+
+#[test]
+fn heading_90_is_the_rotation_of_heading_0() {
+    let map = TerrainPreset::stage(4)
+        .unwrap()
+        .build(&asset_dir())
+        .unwrap();
+    let s = sampler();
+    let c0 = s.sample(&map, Pose2::new(0.2, 0.0, 0.0), 0.1).unwrap();
+    let c90 = s
+        .sample(&map, Pose2::new(0.2, 0.0, FRAC_PI_2), 0.1)
+        .unwrap();
+    // Facing +y, "ahead" is +y and "left" is -x: crop90[r][c] = crop0[N-1-c][r].
+    for r in 0..N {
+        for c in 0..N {
+            let (a, b) = (c90[r * N + c], c0[(N - 1 - c) * N + r]);
+            assert!((a - b).abs() < 2e-4, "({r},{c}): {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn off_map_cells_take_the_configured_value() {
+    let map = Heightmap::flat(11, 11, [1.0, 1.0], 0.3).unwrap();
+    let fill = CropSampler::new(CropConfig {
+        off_map: OffMap::Height(-1.0),
+        ..Default::default()
+    })
+    .unwrap();
+    // At the map's right edge facing +x, the front half of the crop is off the map.
+    let crop = fill.sample(&map, Pose2::new(0.5, 0.0, 0.0), 0.0).unwrap();
+    assert_eq!(crop[0], -1.0);
+    assert!((crop[(N - 1) * N + N / 2] - 0.3).abs() < 1e-6);
+    let clamp = CropSampler::new(CropConfig {
+        off_map: OffMap::Clamp,
+        ..Default::default()
+    })
+    .unwrap();
+    let crop = clamp.sample(&map, Pose2::new(0.5, 0.0, 0.0), 0.0).unwrap();
+    assert!(crop.iter().all(|&v| (v - 0.3).abs() < 1e-6));
+}
+
+#[test]
+fn bad_crop_inputs_are_errors() {
+    let map = Heightmap::flat(11, 11, [1.0, 1.0], 0.0).unwrap();
+    let s = sampler();
+    assert!(s.sample(&map, Pose2::new(f32::NAN, 0.0, 0.0), 0.0).is_err());
+    assert!(
+        s.sample(&map, Pose2::new(0.0, 0.0, 0.0), f32::INFINITY)
+            .is_err()
+    );
+    assert!(
+        s.sample_into(&map, Pose2::default(), 0.0, &mut [0.0; 10])
+            .is_err()
+    );
+    assert!(
+        CropSampler::new(CropConfig {
+            cell_size: -0.02,
+            ..Default::default()
+        })
+        .is_err()
+    );
+    assert!(
+        CropSampler::new(CropConfig {
+            size: 1,
+            ..Default::default()
+        })
+        .is_err()
+    );
+}
