@@ -141,7 +141,11 @@ impl TerrainError {
         }
     }
 
-    pub(crate) fn invalid(name: &'static str, value: impl ToString, reason: &'static str) -> Self {
+    pub(crate) fn invalid(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        reason: &'static str,
+    ) -> Self {
         Self::InvalidParameter {
             name,
             value: value.to_string(),
