@@ -14,11 +14,15 @@ fn crop(c: &mut Criterion) {
     let sampler = CropSampler::new(CropConfig::default()).expect("default crop config");
     let mut out = vec![0.0f32; sampler.len()];
     let mut group = c.benchmark_group("crop_64x64");
-    // Inside the map (fast path), at a heading that is not grid-aligned.
-    group.bench_function("inside", |b| {
+    // Whole crop on the map (heading along the course, centred).
+    group.bench_function("interior", |b| {
+        b.iter(|| sampler.sample_into(&map, black_box(Pose2::new(0.1, 0.0, 0.0)), 0.1, &mut out));
+    });
+    // The typical case on a 1.3 m wide course: a diagonal heading puts the corners off it.
+    group.bench_function("diagonal", |b| {
         b.iter(|| sampler.sample_into(&map, black_box(Pose2::new(0.1, -0.05, 0.7)), 0.1, &mut out));
     });
-    // Straddling the edge (per-cell checks).
+    // Near the end of the course: half the crop off the map.
     group.bench_function("edge", |b| {
         b.iter(|| sampler.sample_into(&map, black_box(Pose2::new(1.4, 0.5, 2.0)), 0.1, &mut out));
     });

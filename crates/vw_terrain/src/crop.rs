@@ -141,19 +141,8 @@ impl CropSampler {
                 "must be finite",
             ));
         }
-        let n = self.config.size;
         let grid = GridFrame::new(map, pose, &self.config);
-        let last = [(map.nx() - 1) as f32, (map.ny() - 1) as f32];
-        let corners = [(0, 0), (0, n - 1), (n - 1, 0), (n - 1, n - 1)];
-        let inside = corners.iter().all(|&(r, c)| {
-            let [gx, gy] = grid.at(r, c);
-            (0.0..=last[0]).contains(&gx) && (0.0..=last[1]).contains(&gy)
-        });
-        if inside {
-            sample_inside(map, &grid, n, reference, out);
-        } else {
-            sample_with_edges(map, &grid, n, reference, self.config.off_map, out);
-        }
+        sample_rows(map, &grid, self.config.size, reference, self.config.off_map, out);
         Ok(())
     }
 }
@@ -192,62 +181,76 @@ impl GridFrame {
     }
 }
 
-/// Bilinear sample at fractional grid coordinates already known to lie on the map.
-#[inline(always)]
-fn bilinear(h: &[f32], nx: usize, max_ix: usize, max_iy: usize, gx: f32, gy: f32) -> f32 {
-    let ix = (gx as usize).min(max_ix);
-    let iy = (gy as usize).min(max_iy);
+/// Bilinear sample at fractional grid coordinates clamped onto the map.
+fn bilinear_clamped(map: &Heightmap, gx: f32, gy: f32) -> f32 {
+    let (h, nx) = (map.heights(), map.nx());
+    let gx = gx.clamp(0.0, (nx - 1) as f32);
+    let gy = gy.clamp(0.0, (map.ny() - 1) as f32);
+    let ix = (gx as usize).min(nx - 2);
+    let iy = (gy as usize).min(map.ny() - 2);
     let (tx, ty) = (gx - ix as f32, gy - iy as f32);
     let i = iy * nx + ix;
-    let row0 = &h[i..i + 2];
-    let row1 = &h[i + nx..i + nx + 2];
-    let bottom = row0[0] + (row0[1] - row0[0]) * tx;
-    let top = row1[0] + (row1[1] - row1[0]) * tx;
+    let bottom = h[i] + (h[i + 1] - h[i]) * tx;
+    let top = h[i + nx] + (h[i + nx + 1] - h[i + nx]) * tx;
     bottom + (top - bottom) * ty
 }
 
-/// Fast path: the whole crop lies on the map, no per-cell checks.
-fn sample_inside(map: &Heightmap, grid: &GridFrame, n: usize, reference: f32, out: &mut [f32]) {
-    let (h, nx) = (map.heights(), map.nx());
-    let (max_ix, max_iy) = (nx - 2, map.ny() - 2);
-    for (r, row) in out.chunks_exact_mut(n).enumerate() {
-        let [mut gx, mut gy] = grid.at(r, 0);
-        for v in row {
-            *v = bilinear(h, nx, max_ix, max_iy, gx.max(0.0), gy.max(0.0)) - reference;
-            gx += grid.d_col[0];
-            gy += grid.d_col[1];
-        }
+/// The half-open range of columns `c` in `0..n` for which `start + c * step` lies in
+/// `[0, last]`, for one axis.
+fn on_map_columns(start: f32, step: f32, last: f32, n: usize) -> (f32, f32) {
+    if step == 0.0 {
+        return if (0.0..=last).contains(&start) { (0.0, n as f32) } else { (0.0, 0.0) };
     }
+    let (a, b) = ((0.0 - start) / step, (last - start) / step);
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    (lo.ceil().max(0.0), (hi.floor() + 1.0).min(n as f32))
 }
 
-/// General path: cells off the map follow the [`OffMap`] policy.
-fn sample_with_edges(
-    map: &Heightmap,
-    grid: &GridFrame,
-    n: usize,
-    reference: f32,
-    off: OffMap,
-    out: &mut [f32],
-) {
+/// Fractional bits of the fixed-point grid coordinates of the inner loop.
+const FRAC_BITS: u32 = 16;
+const ONE: f32 = (1u32 << FRAC_BITS) as f32;
+
+/// Samples every row: each row is a straight segment across the grid, so the cells on
+/// the map form one run of columns, found analytically. Cells before and after it follow
+/// the [`OffMap`] policy; the run itself steps in 16.16 fixed point (integer adds and
+/// shifts instead of float-to-int conversions; drift over a 64-cell row < 1e-3 cells)
+/// with indices clamped, so rounding at the run's ends can never index out of bounds.
+fn sample_rows(map: &Heightmap, grid: &GridFrame, n: usize, reference: f32, off: OffMap, out: &mut [f32]) {
     let (h, nx) = (map.heights(), map.nx());
-    let (max_ix, max_iy) = (nx - 2, map.ny() - 2);
     let last = [(nx - 1) as f32, (map.ny() - 1) as f32];
+    let (max_ix, max_iy) = ((nx - 2) as i64, (map.ny() - 2) as i64);
+    let step = [(grid.d_col[0] * ONE).round() as i64, (grid.d_col[1] * ONE).round() as i64];
     for (r, row) in out.chunks_exact_mut(n).enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            let [gx, gy] = grid.at(r, c);
-            let on_map = (0.0..=last[0]).contains(&gx) && (0.0..=last[1]).contains(&gy);
-            *v = match (on_map, off) {
-                (true, _) => bilinear(h, nx, max_ix, max_iy, gx, gy),
-                (false, OffMap::Clamp) => bilinear(
-                    h,
-                    nx,
-                    max_ix,
-                    max_iy,
-                    gx.clamp(0.0, last[0]),
-                    gy.clamp(0.0, last[1]),
-                ),
-                (false, OffMap::Height(value)) => value,
+        let [gx, gy] = grid.at(r, 0);
+        let (x_lo, x_hi) = on_map_columns(gx, grid.d_col[0], last[0], n);
+        let (y_lo, y_hi) = on_map_columns(gy, grid.d_col[1], last[1], n);
+        let lo = x_lo.max(y_lo) as usize;
+        let hi = (x_hi.min(y_hi) as usize).max(lo);
+        for c in (0..lo).chain(hi..n) {
+            row[c] = match off {
+                OffMap::Height(value) => value,
+                OffMap::Clamp => {
+                    let [cx, cy] = grid.at(r, c);
+                    bilinear_clamped(map, cx, cy)
+                }
             } - reference;
+        }
+        let [sx, sy] = grid.at(r, lo);
+        let (mut fx, mut fy) = ((sx * ONE).round() as i64, (sy * ONE).round() as i64);
+        for v in &mut row[lo..hi] {
+            let ix = (fx >> FRAC_BITS).clamp(0, max_ix);
+            let iy = (fy >> FRAC_BITS).clamp(0, max_iy);
+            let tx = (fx - (ix << FRAC_BITS)) as f32 / ONE;
+            let ty = (fy - (iy << FRAC_BITS)) as f32 / ONE;
+            let i = iy as usize * nx + ix as usize;
+            // One bounds check for the 2 x 2 neighbourhood instead of four.
+            let quad = &h[i..i + nx + 2];
+            let (a, b, c, d) = (quad[0], quad[1], quad[nx], quad[nx + 1]);
+            let bottom = a + (b - a) * tx;
+            let top = c + (d - c) * tx;
+            *v = bottom + (top - bottom) * ty - reference;
+            fx += step[0];
+            fy += step[1];
         }
     }
 }
