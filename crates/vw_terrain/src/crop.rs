@@ -224,8 +224,9 @@ fn sample_rows(map: &Heightmap, grid: &GridFrame, n: usize, reference: f32, off:
         let [gx, gy] = grid.at(r, 0);
         let (x_lo, x_hi) = on_map_columns(gx, grid.d_col[0], last[0], n);
         let (y_lo, y_hi) = on_map_columns(gy, grid.d_col[1], last[1], n);
-        let lo = x_lo.max(y_lo) as usize;
-        let hi = (x_hi.min(y_hi) as usize).max(lo);
+        // Both bounds clamped into 0..=n: a run may start past the row's end.
+        let lo = (x_lo.max(y_lo) as usize).min(n);
+        let hi = (x_hi.min(y_hi) as usize).clamp(lo, n);
         for c in (0..lo).chain(hi..n) {
             row[c] = match off {
                 OffMap::Height(value) => value,

@@ -131,3 +131,46 @@ fn bad_crop_inputs_are_errors() {
         .is_err()
     );
 }
+
+#[test]
+fn crop_matches_a_cell_by_cell_reference_anywhere_on_and_off_the_map() {
+    // The sampler finds each row's on-map run analytically and steps in fixed point;
+    // a naive per-cell evaluation through `Heightmap::height_at` must agree everywhere.
+    use rand::{RngExt, SeedableRng};
+    let map = TerrainPreset::stage(3).unwrap().build(&asset_dir()).unwrap();
+    let off = -0.7;
+    let s = CropSampler::new(CropConfig { off_map: OffMap::Height(off), ..Default::default() }).unwrap();
+    let clamp = CropSampler::new(CropConfig { off_map: OffMap::Clamp, ..Default::default() }).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let [ex, ey] = map.extent();
+    let mut off_cells = 0;
+    for _ in 0..100 {
+        let pose = Pose2::new(
+            rng.random_range(-0.6 * ex..0.6 * ex),
+            rng.random_range(-0.6 * ey..0.6 * ey),
+            rng.random_range(-std::f32::consts::PI..std::f32::consts::PI),
+        );
+        let reference = rng.random_range(0.0..0.3);
+        let crop = s.sample(&map, pose, reference).unwrap();
+        let clamped = clamp.sample(&map, pose, reference).unwrap();
+        let (sn, cs) = pose.yaw.sin_cos();
+        for r in 0..N {
+            for c in 0..N {
+                let (f, l) = local(r, c);
+                let (x, y) = (pose.x + cs * f - sn * l, pose.y + sn * f + cs * l);
+                // Cells within a hair of the edge may fall either way: skip them.
+                let margin = (0.5 * ex - x.abs()).min(0.5 * ey - y.abs());
+                if margin.abs() < 1e-4 {
+                    continue;
+                }
+                let expect = map.height_at(x, y).map_or(off, |h| h) - reference;
+                off_cells += usize::from(map.height_at(x, y).is_none());
+                let got = crop[r * N + c];
+                assert!((got - expect).abs() < 1e-3, "{pose:?} ({r},{c}): {got} vs {expect}");
+                let expect_clamped = map.height_at_clamped(x, y) - reference;
+                assert!((clamped[r * N + c] - expect_clamped).abs() < 1e-3, "clamp {pose:?} ({r},{c})");
+            }
+        }
+    }
+    assert!(off_cells > 10_000, "the poses must exercise off-map cells ({off_cells})");
+}
