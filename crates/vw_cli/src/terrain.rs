@@ -74,10 +74,10 @@ pub struct GenerateArgs {
 #[derive(Debug, Args)]
 pub struct GeometryArgs {
     /// Extent `X,Y` in metres.
-    #[arg(long, value_parser = parse_pair, default_value = "3.1,1.3")]
+    #[arg(long, value_parser = parse_pair, default_value = "3.1,1.3", allow_hyphen_values = true)]
     extent: (f32, f32),
     /// Height range `MIN,MAX` in metres (pixel 0 and full scale).
-    #[arg(long, value_parser = parse_pair, default_value = "0,0.5")]
+    #[arg(long, value_parser = parse_pair, default_value = "0,0.5", allow_hyphen_values = true)]
     height_range: (f32, f32),
 }
 

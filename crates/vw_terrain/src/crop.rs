@@ -142,7 +142,14 @@ impl CropSampler {
             ));
         }
         let grid = GridFrame::new(map, pose, &self.config);
-        sample_rows(map, &grid, self.config.size, reference, self.config.off_map, out);
+        sample_rows(
+            map,
+            &grid,
+            self.config.size,
+            reference,
+            self.config.off_map,
+            out,
+        );
         Ok(())
     }
 }
@@ -199,7 +206,11 @@ fn bilinear_clamped(map: &Heightmap, gx: f32, gy: f32) -> f32 {
 /// `[0, last]`, for one axis.
 fn on_map_columns(start: f32, step: f32, last: f32, n: usize) -> (f32, f32) {
     if step == 0.0 {
-        return if (0.0..=last).contains(&start) { (0.0, n as f32) } else { (0.0, 0.0) };
+        return if (0.0..=last).contains(&start) {
+            (0.0, n as f32)
+        } else {
+            (0.0, 0.0)
+        };
     }
     let (a, b) = ((0.0 - start) / step, (last - start) / step);
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
@@ -215,11 +226,21 @@ const ONE: f32 = (1u32 << FRAC_BITS) as f32;
 /// the [`OffMap`] policy; the run itself steps in 16.16 fixed point (integer adds and
 /// shifts instead of float-to-int conversions; drift over a 64-cell row < 1e-3 cells)
 /// with indices clamped, so rounding at the run's ends can never index out of bounds.
-fn sample_rows(map: &Heightmap, grid: &GridFrame, n: usize, reference: f32, off: OffMap, out: &mut [f32]) {
+fn sample_rows(
+    map: &Heightmap,
+    grid: &GridFrame,
+    n: usize,
+    reference: f32,
+    off: OffMap,
+    out: &mut [f32],
+) {
     let (h, nx) = (map.heights(), map.nx());
     let last = [(nx - 1) as f32, (map.ny() - 1) as f32];
     let (max_ix, max_iy) = ((nx - 2) as i64, (map.ny() - 2) as i64);
-    let step = [(grid.d_col[0] * ONE).round() as i64, (grid.d_col[1] * ONE).round() as i64];
+    let step = [
+        (grid.d_col[0] * ONE).round() as i64,
+        (grid.d_col[1] * ONE).round() as i64,
+    ];
     for (r, row) in out.chunks_exact_mut(n).enumerate() {
         let [gx, gy] = grid.at(r, 0);
         let (x_lo, x_hi) = on_map_columns(gx, grid.d_col[0], last[0], n);

@@ -137,10 +137,21 @@ fn crop_matches_a_cell_by_cell_reference_anywhere_on_and_off_the_map() {
     // The sampler finds each row's on-map run analytically and steps in fixed point;
     // a naive per-cell evaluation through `Heightmap::height_at` must agree everywhere.
     use rand::{RngExt, SeedableRng};
-    let map = TerrainPreset::stage(3).unwrap().build(&asset_dir()).unwrap();
+    let map = TerrainPreset::stage(3)
+        .unwrap()
+        .build(&asset_dir())
+        .unwrap();
     let off = -0.7;
-    let s = CropSampler::new(CropConfig { off_map: OffMap::Height(off), ..Default::default() }).unwrap();
-    let clamp = CropSampler::new(CropConfig { off_map: OffMap::Clamp, ..Default::default() }).unwrap();
+    let s = CropSampler::new(CropConfig {
+        off_map: OffMap::Height(off),
+        ..Default::default()
+    })
+    .unwrap();
+    let clamp = CropSampler::new(CropConfig {
+        off_map: OffMap::Clamp,
+        ..Default::default()
+    })
+    .unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
     let [ex, ey] = map.extent();
     let mut off_cells = 0;
@@ -166,11 +177,20 @@ fn crop_matches_a_cell_by_cell_reference_anywhere_on_and_off_the_map() {
                 let expect = map.height_at(x, y).map_or(off, |h| h) - reference;
                 off_cells += usize::from(map.height_at(x, y).is_none());
                 let got = crop[r * N + c];
-                assert!((got - expect).abs() < 1e-3, "{pose:?} ({r},{c}): {got} vs {expect}");
+                assert!(
+                    (got - expect).abs() < 1e-3,
+                    "{pose:?} ({r},{c}): {got} vs {expect}"
+                );
                 let expect_clamped = map.height_at_clamped(x, y) - reference;
-                assert!((clamped[r * N + c] - expect_clamped).abs() < 1e-3, "clamp {pose:?} ({r},{c})");
+                assert!(
+                    (clamped[r * N + c] - expect_clamped).abs() < 1e-3,
+                    "clamp {pose:?} ({r},{c})"
+                );
             }
         }
     }
-    assert!(off_cells > 10_000, "the poses must exercise off-map cells ({off_cells})");
+    assert!(
+        off_cells > 10_000,
+        "the poses must exercise off-map cells ({off_cells})"
+    );
 }
