@@ -1,4 +1,5 @@
 //! The `vw terrain` commands, run as a user would.
+#![allow(clippy::expect_used)] // test helpers: a failure to spawn is a test failure
 
 use std::path::Path;
 use std::process::{Command, Output};
