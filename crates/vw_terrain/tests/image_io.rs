@@ -21,48 +21,45 @@ fn surface(lo: f32, hi: f32) -> Heightmap {
     .unwrap()
 }
 
-#[test]
-fn bmp_round_trip_is_within_8_bit_quantisation() {
-    let (lo, hi) = (-0.1, 0.5);
+/// Saves `surface(lo, hi)` as `file`, loads it back, and returns the worst height error
+/// and the bit depth the file was read with.
+fn round_trip(file: &str, lo: f32, hi: f32) -> (f32, BitDepth) {
     let map = surface(lo, hi);
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("map.bmp");
+    let path = dir.path().join(file);
     save_heightmap(&map, &path, HeightRange { min: lo, max: hi }, None).unwrap();
     let back = load_heightmap(&path, &geometry(lo, hi)).unwrap();
     assert!(map.same_grid(&back));
-    let step = (hi - lo) / 255.0;
     let worst = map
         .heights()
         .iter()
         .zip(back.heights())
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f32::max);
+    (worst, GrayImage::open(&path).unwrap().depth())
+}
+
+#[test]
+fn bmp_round_trip_is_within_8_bit_quantisation() {
+    let (worst, depth) = round_trip("map.bmp", -0.1, 0.5);
+    let half_step = 0.5 * 0.6 / 255.0;
     assert!(
-        worst <= 0.5 * step + 1e-6,
-        "worst error {worst} > half a quantisation step {}",
-        0.5 * step
+        worst <= half_step + 1e-6,
+        "worst error {worst} > half a quantisation step {half_step}"
     );
     // The image crate reads 8-bit BMP as paletted RGB: we must still see 8-bit gray.
-    assert_eq!(GrayImage::open(&path).unwrap().depth(), BitDepth::Eight);
+    assert_eq!(depth, BitDepth::Eight);
 }
 
 #[test]
 fn png16_round_trip_is_within_16_bit_quantisation() {
-    let (lo, hi) = (0.0, 1.33);
-    let map = surface(lo, hi);
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("map.png");
-    save_heightmap(&map, &path, HeightRange { min: lo, max: hi }, None).unwrap();
-    assert_eq!(GrayImage::open(&path).unwrap().depth(), BitDepth::Sixteen);
-    let back = load_heightmap(&path, &geometry(lo, hi)).unwrap();
-    let step = (hi - lo) / 65535.0;
-    let worst = map
-        .heights()
-        .iter()
-        .zip(back.heights())
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f32::max);
-    assert!(worst <= 0.5 * step + 1e-6, "worst error {worst}");
+    let (worst, depth) = round_trip("map.png", 0.0, 1.33);
+    let half_step = 0.5 * 1.33 / 65535.0;
+    assert!(
+        worst <= half_step + 1e-6,
+        "worst error {worst} > half a quantisation step {half_step}"
+    );
+    assert_eq!(depth, BitDepth::Sixteen);
 }
 
 #[test]
