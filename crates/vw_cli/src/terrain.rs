@@ -197,10 +197,7 @@ fn stages(args: &StagesArgs, assets: &Path) -> Result<()> {
         save_heightmap(&map, &png, range, None)?;
         save_heightmap(&map, &bmp, range, None)?;
         std::fs::write(base.with_extension("toml"), preset.to_toml()?)?;
-        let title = format!(
-            "Stage {stage} (w = {:.2}): {}",
-            preset.weight, preset.description
-        );
+        let title = format!("{} (w = {:.2})", preset.description, preset.weight);
         // One colour scale for all stages, so the figures compare at a glance.
         write_preview(&map, &preview, &title, Some(range))?;
         let stats = map.stats();

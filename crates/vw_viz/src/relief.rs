@@ -163,6 +163,8 @@ impl<'a> ReliefFigure<'a> {
             .disable_mesh()
             .x_desc("x (m)")
             .y_desc("y (m)")
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .label_style((FAMILY, 13))
             .draw()
             .map_err(VizError::draw)?;
@@ -295,6 +297,12 @@ impl<'a> ReliefFigure<'a> {
         }
         out
     }
+}
+
+/// Axis tick text in metres, without the "-0.0" that rounding produces near zero.
+fn tick(v: f32) -> String {
+    let v = if v.abs() < 1e-6 { 0.0 } else { v };
+    format!("{v:.1}")
 }
 
 #[cfg(test)]
