@@ -1,0 +1,35 @@
+//! Vertiwheel's vehicle simulator: the V4W rock crawler on heightmap terrain, on rapier3d.
+//!
+//! - [`VehicleModel`]: the vehicle as data (TOML, validated; the V4W is bundled).
+//! - [`TerrainColliderConfig`]: the terrain as a rapier heightfield or triangle mesh.
+//! - [`Simulator`]: spawn on the terrain (settled, tilted to the slope), step with
+//!   [`DriveCommand`]s at the control rate, read [`VehicleState`].
+//! - Low-level control (PID speed, rate-limited steering servo) in [`controller`].
+//! - Faults (NaN, explosions) are [`SimFault`] values, never panics.
+//! - [`CommandScript`]: scripted drives; [`scenario`]: canned physics scenarios used by
+//!   the tests, the fidelity check and the benchmarks.
+//!
+//! Frame: x forward, y left, z up; metres, kilograms, seconds, radians.
+
+pub mod controller;
+mod error;
+mod fault;
+pub mod scenario;
+mod script;
+mod sim;
+mod state;
+mod terrain_collider;
+mod vehicle;
+mod vehicle_model;
+
+pub use controller::{ControllerConfig, SpeedController, SpeedPidConfig, SteeringServo};
+pub use error::{Result, SimError};
+pub use fault::{FaultConfig, SimFault};
+pub use script::{CommandScript, Segment};
+pub use sim::{SimConfig, Simulator};
+pub use state::{DriveCommand, VehicleState};
+pub use terrain_collider::{TerrainColliderConfig, TerrainShape};
+pub use vehicle_model::{
+    AxleModel, ChassisModel, Corner, DriveModel, GeometryModel, STANDARD_GRAVITY, SteeringModel,
+    SuspensionModel, V4W_TOML, VehicleModel, WheelModel, WheelShape,
+};

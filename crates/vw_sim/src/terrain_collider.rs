@@ -1,0 +1,139 @@
+//! Turning a [`Heightmap`] into a rapier collider.
+//!
+//! Two representations, both exact over the map's triangulation (two triangles per grid
+//! cell): rapier's native heightfield (the default: no per-triangle storage, constant-time
+//! cell lookup) and a triangle mesh with internal-edge fixing. `vw bench sim` measures
+//! both (see `docs/BENCHMARKS.md`).
+
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+use vw_terrain::Heightmap;
+
+use crate::error::{Result, SimError};
+
+/// Terrain collider representation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TerrainShape {
+    /// rapier's heightfield (with internal-edge fixing). Default.
+    #[default]
+    HeightField,
+    /// A triangle mesh of the same grid (with internal-edge fixing).
+    TriMesh,
+}
+
+impl std::str::FromStr for TerrainShape {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s {
+            "heightfield" | "height_field" => Ok(Self::HeightField),
+            "trimesh" | "tri_mesh" => Ok(Self::TriMesh),
+            other => Err(format!(
+                "unknown terrain shape {other:?} (heightfield, trimesh)"
+            )),
+        }
+    }
+}
+
+/// How the terrain collides.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TerrainColliderConfig {
+    /// Representation; default [`TerrainShape::HeightField`].
+    pub shape: TerrainShape,
+    /// Coulomb friction of the ground; default 1.0 (rubber on rock/wood, dry).
+    pub friction: f32,
+    /// Restitution; default 0.
+    pub restitution: f32,
+}
+
+impl Default for TerrainColliderConfig {
+    fn default() -> Self {
+        Self {
+            shape: TerrainShape::HeightField,
+            friction: 1.0,
+            restitution: 0.0,
+        }
+    }
+}
+
+impl TerrainColliderConfig {
+    /// Builds the collider for `map` (z up, the map's x/y in world metres).
+    pub fn build(&self, map: &Heightmap) -> Result<Collider> {
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(SimError::InvalidConfig {
+                field: "terrain.friction".into(),
+                value: f64::from(self.friction),
+                reason: "must be finite and >= 0".into(),
+            });
+        }
+        if !(self.restitution.is_finite() && (0.0..=1.0).contains(&self.restitution)) {
+            return Err(SimError::InvalidConfig {
+                field: "terrain.restitution".into(),
+                value: f64::from(self.restitution),
+                reason: "must be in [0, 1]".into(),
+            });
+        }
+        let builder = match self.shape {
+            TerrainShape::HeightField => heightfield(map),
+            TerrainShape::TriMesh => trimesh(map)?,
+        };
+        Ok(builder
+            .friction(self.friction)
+            .restitution(self.restitution)
+            .collision_groups(crate::vehicle::TERRAIN_GROUPS)
+            .build())
+    }
+}
+
+/// parry's 3D heightfield is y-up with rows along z and columns along x, centred on the
+/// origin and spanning `scale.x` by `scale.z`. Rotating it +90 deg about x maps its y
+/// (height) to our z and its z to our -y, so heightfield row `i` is map row `ny-1-i`.
+fn heightfield(map: &Heightmap) -> ColliderBuilder {
+    let (nx, ny) = (map.nx(), map.ny());
+    let h = map.heights();
+    // Column-major (i + j * nrows), rows = local z, columns = x.
+    let mut data = Vec::with_capacity(nx * ny);
+    for j in 0..nx {
+        for i in 0..ny {
+            data.push(h[(ny - 1 - i) * nx + j]);
+        }
+    }
+    let heights = Array2::new(ny, nx, data);
+    let [ex, ey] = map.extent();
+    ColliderBuilder::heightfield_with_flags(
+        heights,
+        Vector::new(ex, 1.0, ey),
+        HeightFieldFlags::FIX_INTERNAL_EDGES,
+    )
+    .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+}
+
+fn trimesh(map: &Heightmap) -> Result<ColliderBuilder> {
+    let (nx, ny) = (map.nx(), map.ny());
+    let h = map.heights();
+    let mut vertices = Vec::with_capacity(nx * ny);
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let [x, y] = map.sample_position(ix, iy);
+            vertices.push(Vector::new(x, y, h[iy * nx + ix]));
+        }
+    }
+    let mut indices = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+    let idx = |ix: usize, iy: usize| (iy * nx + ix) as u32;
+    for iy in 0..ny - 1 {
+        for ix in 0..nx - 1 {
+            let (a, b, c, d) = (
+                idx(ix, iy),
+                idx(ix + 1, iy),
+                idx(ix + 1, iy + 1),
+                idx(ix, iy + 1),
+            );
+            // Counter-clockwise seen from above: normals point up.
+            indices.push([a, b, c]);
+            indices.push([a, c, d]);
+        }
+    }
+    ColliderBuilder::trimesh_with_flags(vertices, indices, TriMeshFlags::FIX_INTERNAL_EDGES)
+        .map_err(|e| SimError::Terrain(format!("cannot build terrain mesh: {e}")))
+}
