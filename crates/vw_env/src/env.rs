@@ -1,0 +1,294 @@
+//! `RockCrawl-v0`: drive from a start to a goal 2-3 m away across rough terrain.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use vw_sim::{DriveCommand, SimError, Simulator, VehicleState};
+use vw_terrain::{CropSampler, Heightmap, Pose2};
+
+use crate::config::EnvConfig;
+use crate::error::{EnvError, Result};
+use crate::info::{ResetInfo, StepInfo, Termination};
+use crate::reward::{RewardTerms, StepOutcome};
+use crate::spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
+use crate::task::{Task, sample_task, wrap_angle};
+
+/// Options of one `reset` (Gymnasium's `options`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ResetOptions {
+    /// Use this task instead of sampling one.
+    pub task: Option<Task>,
+}
+
+/// One `step`'s result, with Gymnasium's semantics: `terminated` when the episode ended
+/// in a terminal state (goal, roll-over, off the map, physics fault), `truncated` when the
+/// time limit cut it short. Never both.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Observation after the step.
+    pub obs: Observation,
+    /// Reward of the step (`info.terms.total()`).
+    pub reward: f32,
+    /// Reached a terminal state.
+    pub terminated: bool,
+    /// Hit the time limit.
+    pub truncated: bool,
+    /// Diagnostics, every reward term included.
+    pub info: StepInfo,
+}
+
+/// The environment. Build with [`RockCrawlEnv::new`], then `reset` and `step`.
+#[derive(Debug)]
+pub struct RockCrawlEnv {
+    config: EnvConfig,
+    sim: Simulator,
+    sampler: CropSampler,
+    rng: ChaCha8Rng,
+    episode: Option<Episode>,
+}
+
+/// The running episode.
+#[derive(Debug, Clone)]
+struct Episode {
+    task: Task,
+    distance: f32,
+    steps: usize,
+    done: bool,
+    last_obs: Observation,
+    last_position: [f32; 3],
+}
+
+impl RockCrawlEnv {
+    /// Builds the environment, its terrain made from the bundled data in `assets`.
+    pub fn new(config: EnvConfig, assets: &Path) -> Result<Self> {
+        let terrain = config.build_terrain(assets)?;
+        Self::with_terrain(config, &terrain)
+    }
+
+    /// Builds the environment on a terrain made elsewhere (shared by a vector env).
+    pub fn with_terrain(config: EnvConfig, terrain: &Heightmap) -> Result<Self> {
+        config.validate()?;
+        let sim = Simulator::new(terrain, config.vehicle()?, config.sim)?;
+        let sampler = CropSampler::new(config.crop)?;
+        Ok(Self {
+            config,
+            sim,
+            sampler,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            episode: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The terrain.
+    pub fn terrain(&self) -> &Heightmap {
+        self.sim.terrain()
+    }
+
+    /// The simulator (read-only: for the vehicle model and state).
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// The current episode's task, if one is running.
+    pub fn task(&self) -> Option<Task> {
+        self.episode.as_ref().map(|e| e.task)
+    }
+
+    /// Bounds of the observations this env produces.
+    pub fn observation_space(&self) -> ObservationSpace {
+        let model = self.sim.model();
+        // Generous speed bounds: the vehicle can exceed its commanded limits downhill.
+        let vmax = 3.0
+            * model
+                .drive
+                .max_speed_forward
+                .max(model.drive.max_speed_reverse);
+        // Crop heights are relative to the ground under the vehicle; the off-map value
+        // is an absolute height, so the span covers both.
+        let t = self.terrain();
+        let off = match self.config.crop.off_map {
+            vw_terrain::OffMap::Height(h) => h,
+            vw_terrain::OffMap::Clamp => t.min(),
+        };
+        let span = (t.max().max(off) - t.min().min(off)) + 1e-3;
+        ObservationSpace {
+            heading_error: [-std::f32::consts::PI, std::f32::consts::PI],
+            speed: [-vmax, vmax],
+            crop: [-span, span],
+            crop_size: self.config.crop.size,
+        }
+    }
+
+    /// `[low, high]` of each action component.
+    pub fn action_space(&self) -> (Action, Action) {
+        (ACTION_LOW, ACTION_HIGH)
+    }
+
+    /// Starts an episode. With `Some(seed)` the env's RNG is reseeded (same seed, same
+    /// task, same rollout); with `None` it continues its stream (the first reset of a
+    /// fresh env without a seed uses seed 0).
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        options: ResetOptions,
+    ) -> Result<(Observation, ResetInfo)> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        let task = match options.task {
+            Some(t) => t,
+            None => sample_task(self.sim.terrain(), &self.config.task, &mut self.rng)?,
+        };
+        let state = self.sim.spawn(task.start)?;
+        let distance = distance_to(&state, task.goal);
+        let obs = self.observe(&state, task.goal)?;
+        self.episode = Some(Episode {
+            task,
+            distance,
+            steps: 0,
+            done: false,
+            last_obs: obs.clone(),
+            last_position: state.position,
+        });
+        Ok((
+            obs,
+            ResetInfo {
+                task,
+                seed,
+                position: state.position,
+                distance_to_goal: distance,
+            },
+        ))
+    }
+
+    /// Advances one control step with a normalised action (clipped to `[-1, 1]`; NaN is
+    /// an error and leaves the episode untouched).
+    pub fn step(&mut self, action: Action) -> Result<Step> {
+        if !action.iter().all(|a| a.is_finite()) {
+            return Err(EnvError::InvalidAction { action });
+        }
+        let episode = self
+            .episode
+            .as_ref()
+            .ok_or(EnvError::NeedsReset("before the first reset"))?;
+        if episode.done {
+            return Err(EnvError::NeedsReset("after the episode ended"));
+        }
+        let goal = episode.task.goal;
+        let command = DriveCommand::from_normalized(action[0], action[1], self.sim.model())?;
+        let result = self.sim.step(command);
+        let max_steps = self.config.max_steps();
+        let reward_cfg = self.config.reward;
+        let radius = self.config.task.success_radius;
+
+        let (state, fault) = match result {
+            Ok(state) => (Some(state), None),
+            Err(SimError::Fault(f)) => (None, Some(f.to_string())),
+            Err(e) => return Err(e.into()),
+        };
+        let obs = match &state {
+            Some(s) => self.observe(s, goal)?,
+            None => episode.last_obs.clone(),
+        };
+        let Some(episode) = self.episode.as_mut() else {
+            return Err(EnvError::NeedsReset("before the first reset"));
+        };
+        episode.steps += 1;
+        let time = episode.steps as f32 * self.config.sim.control_dt;
+
+        let (info, terminated, truncated) = match (state, fault) {
+            (Some(s), _) => {
+                let distance = distance_to(&s, goal);
+                let progress = episode.distance - distance;
+                episode.distance = distance;
+                episode.last_position = s.position;
+                let termination = if distance <= radius {
+                    Some(Termination::Goal)
+                } else if s.flipped {
+                    Some(Termination::RolledOver)
+                } else if !s.on_map {
+                    Some(Termination::OffMap)
+                } else {
+                    None
+                };
+                let terminated = termination.is_some();
+                let truncated = !terminated && episode.steps >= max_steps;
+                let outcome = StepOutcome {
+                    progress,
+                    roll: s.roll,
+                    pitch: s.pitch,
+                    distance,
+                    success: termination == Some(Termination::Goal),
+                    failure: matches!(
+                        termination,
+                        Some(Termination::RolledOver | Termination::OffMap)
+                    ),
+                    timed_out: truncated,
+                };
+                let info = StepInfo {
+                    terms: reward_cfg.terms(&outcome),
+                    roll: s.roll,
+                    pitch: s.pitch,
+                    distance_to_goal: distance,
+                    progress,
+                    success: outcome.success,
+                    time,
+                    position: s.position,
+                    termination,
+                };
+                (info, terminated, truncated)
+            }
+            // A physics fault ends the episode without reward: it is the simulator's
+            // failure, not the agent's, and the state it left is not trustworthy.
+            (None, fault) => {
+                let info = StepInfo {
+                    terms: RewardTerms::default(),
+                    roll: 0.0,
+                    pitch: 0.0,
+                    distance_to_goal: episode.distance,
+                    progress: 0.0,
+                    success: false,
+                    time,
+                    position: episode.last_position,
+                    termination: Some(Termination::Fault(fault.unwrap_or_default())),
+                };
+                (info, true, false)
+            }
+        };
+        episode.done = terminated || truncated;
+        episode.last_obs = obs.clone();
+        Ok(Step {
+            obs,
+            reward: info.terms.total(),
+            terminated,
+            truncated,
+            info,
+        })
+    }
+
+    fn observe(&self, state: &VehicleState, goal: [f32; 2]) -> Result<Observation> {
+        let [x, y, _] = state.position;
+        let bearing = (goal[1] - y).atan2(goal[0] - x);
+        let terrain = self.terrain();
+        let mut crop = vec![0.0; self.sampler.len()];
+        let reference = terrain.height_at_clamped(x, y);
+        self.sampler
+            .sample_into(terrain, Pose2::new(x, y, state.yaw), reference, &mut crop)?;
+        Ok(Observation {
+            heading_error: wrap_angle(bearing - state.yaw),
+            speed: state.speed,
+            crop,
+        })
+    }
+}
+
+fn distance_to(state: &VehicleState, goal: [f32; 2]) -> f32 {
+    (goal[0] - state.position[0]).hypot(goal[1] - state.position[1])
+}

@@ -1,0 +1,218 @@
+//! The paper's reward (section 3.E, Table II), term by term.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{EnvError, Result};
+
+/// Reward weights. Defaults are the paper's Table II plus the original code's goal bonus
+/// and failure penalty.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardConfig {
+    /// `w1`: reward per metre of progress toward the goal. Default 50.
+    pub progress_weight: f32,
+    /// `w2`: penalty when a control step makes less than `stuck_threshold` of progress.
+    /// Default 10.
+    pub stuck_penalty: f32,
+    /// Progress below which a step counts as stuck (m per control step). Default 0.01.
+    pub stuck_threshold: f32,
+    /// `w3`: penalty per radian of roll or pitch beyond `tilt_threshold_deg`. Default 20.
+    pub rollover_weight: f32,
+    /// `alpha`: roll/pitch angle tolerated without penalty (deg). Default 30.
+    pub tilt_threshold_deg: f32,
+    /// `w4`: timeout penalty per metre still to go. Default 10.
+    pub timeout_distance_weight: f32,
+    /// `c`: fixed timeout penalty. Default 100.
+    pub timeout_penalty: f32,
+    /// Bonus on reaching the goal (the original code: 3000). Default 3000.
+    pub goal_bonus: f32,
+    /// Penalty on rolling over or leaving the map (the original code: 600). Default 600.
+    pub failure_penalty: f32,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            progress_weight: 50.0,
+            stuck_penalty: 10.0,
+            stuck_threshold: 0.01,
+            rollover_weight: 20.0,
+            tilt_threshold_deg: 30.0,
+            timeout_distance_weight: 10.0,
+            timeout_penalty: 100.0,
+            goal_bonus: 3000.0,
+            failure_penalty: 600.0,
+        }
+    }
+}
+
+impl RewardConfig {
+    /// Checks that every weight is finite and non-negative.
+    pub fn validate(&self) -> Result<()> {
+        let fields = [
+            ("progress_weight", self.progress_weight),
+            ("stuck_penalty", self.stuck_penalty),
+            ("stuck_threshold", self.stuck_threshold),
+            ("rollover_weight", self.rollover_weight),
+            ("tilt_threshold_deg", self.tilt_threshold_deg),
+            ("timeout_distance_weight", self.timeout_distance_weight),
+            ("timeout_penalty", self.timeout_penalty),
+            ("goal_bonus", self.goal_bonus),
+            ("failure_penalty", self.failure_penalty),
+        ];
+        for (name, v) in fields {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(EnvError::config(name, v, "must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Every term of one step's reward, reported separately (their sum is the reward).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RewardTerms {
+    /// `w1 * dd`.
+    pub progress: f32,
+    /// `-w2 * [dd < threshold]`.
+    pub stuck: f32,
+    /// `-w3 * sum(max(0, |theta| - alpha))` over roll and pitch (radians).
+    pub rollover: f32,
+    /// `-(w4 * d_remaining + c)` on the step the time limit is hit.
+    pub timeout: f32,
+    /// Goal bonus on success.
+    pub goal: f32,
+    /// Penalty on rolling over or leaving the map.
+    pub failure: f32,
+}
+
+impl RewardTerms {
+    /// The step's reward.
+    pub fn total(&self) -> f32 {
+        self.progress + self.stuck + self.rollover + self.timeout + self.goal + self.failure
+    }
+}
+
+/// What happened during one control step, as the reward needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// Decrease of the distance to the goal over the step (m).
+    pub progress: f32,
+    /// Roll (rad).
+    pub roll: f32,
+    /// Pitch (rad).
+    pub pitch: f32,
+    /// Distance still to go (m).
+    pub distance: f32,
+    /// The goal was reached.
+    pub success: bool,
+    /// The vehicle rolled over or left the map.
+    pub failure: bool,
+    /// The time limit was reached without success or failure.
+    pub timed_out: bool,
+}
+
+impl RewardConfig {
+    /// The reward terms of one control step.
+    pub fn terms(&self, o: &StepOutcome) -> RewardTerms {
+        let alpha = self.tilt_threshold_deg.to_radians();
+        let excess = (o.roll.abs() - alpha).max(0.0) + (o.pitch.abs() - alpha).max(0.0);
+        RewardTerms {
+            progress: self.progress_weight * o.progress,
+            stuck: if o.progress < self.stuck_threshold {
+                -self.stuck_penalty
+            } else {
+                0.0
+            },
+            rollover: -self.rollover_weight * excess,
+            timeout: if o.timed_out {
+                -(self.timeout_distance_weight * o.distance + self.timeout_penalty)
+            } else {
+                0.0
+            },
+            goal: if o.success { self.goal_bonus } else { 0.0 },
+            failure: if o.failure {
+                -self.failure_penalty
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(progress: f32) -> StepOutcome {
+        StepOutcome {
+            progress,
+            roll: 0.0,
+            pitch: 0.0,
+            distance: 2.0,
+            success: false,
+            failure: false,
+            timed_out: false,
+        }
+    }
+
+    #[test]
+    fn progress_and_stuck_follow_the_paper() {
+        let r = RewardConfig::default();
+        let t = r.terms(&outcome(0.05));
+        assert!((t.progress - 2.5).abs() < 1e-6 && t.stuck == 0.0);
+        let t = r.terms(&outcome(0.005));
+        assert!((t.progress - 0.25).abs() < 1e-6 && t.stuck == -10.0);
+        // Moving away is negative progress and stuck.
+        let t = r.terms(&outcome(-0.02));
+        assert!((t.total() - (-1.0 - 10.0)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn tilt_beyond_alpha_is_penalised_per_radian() {
+        let r = RewardConfig::default();
+        let mut o = outcome(0.05);
+        o.roll = 40f32.to_radians();
+        o.pitch = -35f32.to_radians();
+        let t = r.terms(&o);
+        assert!((t.rollover + 20.0 * 15f32.to_radians()).abs() < 1e-4);
+        o.roll = 29f32.to_radians();
+        o.pitch = 0.0;
+        assert_eq!(r.terms(&o).rollover, 0.0);
+    }
+
+    #[test]
+    fn timeout_goal_and_failure_terms() {
+        let r = RewardConfig::default();
+        let mut o = outcome(0.05);
+        o.timed_out = true;
+        o.distance = 1.5;
+        assert!((r.terms(&o).timeout + 115.0).abs() < 1e-4);
+        let mut o = outcome(0.05);
+        o.success = true;
+        assert_eq!(r.terms(&o).goal, 3000.0);
+        let mut o = outcome(0.0);
+        o.failure = true;
+        assert_eq!(r.terms(&o).failure, -600.0);
+    }
+
+    #[test]
+    fn negative_or_nan_weights_are_rejected() {
+        assert!(
+            RewardConfig {
+                goal_bonus: f32::NAN,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            RewardConfig {
+                stuck_penalty: -1.0,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+    }
+}

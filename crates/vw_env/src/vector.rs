@@ -1,0 +1,144 @@
+//! N environments stepped in parallel on all cores.
+
+use std::path::Path;
+
+use rayon::prelude::*;
+
+use crate::config::EnvConfig;
+use crate::env::{ResetOptions, RockCrawlEnv};
+use crate::error::{EnvError, Result};
+use crate::info::StepInfo;
+use crate::spaces::{Action, Observation, ObservationSpace};
+
+/// The result of stepping every environment once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VecStep {
+    /// Observation per environment: after autoreset, the *first* observation of the new
+    /// episode for environments that just finished.
+    pub obs: Vec<Observation>,
+    /// Reward per environment.
+    pub rewards: Vec<f32>,
+    /// Terminated flags.
+    pub terminated: Vec<bool>,
+    /// Truncated flags.
+    pub truncated: Vec<bool>,
+    /// Step info per environment (of the step that was taken, before any reset).
+    pub infos: Vec<StepInfo>,
+    /// For environments that just finished: their final observation, needed to bootstrap
+    /// `V(final_obs)` after a truncation. `None` elsewhere.
+    pub final_obs: Vec<Option<Observation>>,
+}
+
+/// Environments that step together, in parallel (rayon).
+///
+/// Autoreset rule ("same-step", as Stable-Baselines3's `VecEnv`): when an environment
+/// terminates or truncates, it is reset at once inside the same `step` call; the
+/// returned `obs` is the new episode's first observation and the finished episode's last
+/// one is in `final_obs`. Rewards, flags and infos belong to the step that was taken.
+/// Environment `i` is seeded with `seed + i` at `reset(Some(seed))`; its later automatic
+/// resets continue its own RNG stream, so a run is reproducible from one seed.
+#[derive(Debug)]
+pub struct VecEnv {
+    envs: Vec<RockCrawlEnv>,
+}
+
+impl VecEnv {
+    /// `n` environments on one shared terrain built from `config`.
+    pub fn new(config: &EnvConfig, n: usize, assets: &Path) -> Result<Self> {
+        if n == 0 {
+            return Err(EnvError::config("num_envs", 0, "must be > 0"));
+        }
+        let terrain = config.build_terrain(assets)?;
+        let envs = (0..n)
+            .map(|_| RockCrawlEnv::with_terrain(config.clone(), &terrain))
+            .collect::<Result<_>>()?;
+        Ok(Self { envs })
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Always false: a vector env holds at least one environment.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The environments (read-only).
+    pub fn envs(&self) -> &[RockCrawlEnv] {
+        &self.envs
+    }
+
+    /// Observation bounds (the same for every environment).
+    pub fn observation_space(&self) -> ObservationSpace {
+        self.envs[0].observation_space()
+    }
+
+    /// Resets every environment; `Some(seed)` seeds environment `i` with `seed + i`.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<Observation>> {
+        self.envs
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, env)| {
+                Ok(env
+                    .reset(
+                        seed.map(|s| s.wrapping_add(i as u64)),
+                        ResetOptions::default(),
+                    )?
+                    .0)
+            })
+            .collect()
+    }
+
+    /// Steps every environment with its action, autoresetting finished ones.
+    pub fn step(&mut self, actions: &[Action]) -> Result<VecStep> {
+        if actions.len() != self.envs.len() {
+            return Err(EnvError::ActionCount {
+                expected: self.envs.len(),
+                got: actions.len(),
+            });
+        }
+        if let Some(bad) = actions.iter().find(|a| !a.iter().all(|v| v.is_finite())) {
+            return Err(EnvError::InvalidAction { action: *bad });
+        }
+        let results: Vec<(Observation, f32, bool, bool, StepInfo, Option<Observation>)> = self
+            .envs
+            .par_iter_mut()
+            .zip(actions.par_iter())
+            .map(|(env, &action)| {
+                let step = env.step(action)?;
+                if step.terminated || step.truncated {
+                    let (first, _) = env.reset(None, ResetOptions::default())?;
+                    Ok((
+                        first,
+                        step.reward,
+                        step.terminated,
+                        step.truncated,
+                        step.info,
+                        Some(step.obs),
+                    ))
+                } else {
+                    Ok((step.obs, step.reward, false, false, step.info, None))
+                }
+            })
+            .collect::<Result<_>>()?;
+        let mut out = VecStep {
+            obs: Vec::with_capacity(results.len()),
+            rewards: Vec::with_capacity(results.len()),
+            terminated: Vec::with_capacity(results.len()),
+            truncated: Vec::with_capacity(results.len()),
+            infos: Vec::with_capacity(results.len()),
+            final_obs: Vec::with_capacity(results.len()),
+        };
+        for (obs, reward, terminated, truncated, info, final_obs) in results {
+            out.obs.push(obs);
+            out.rewards.push(reward);
+            out.terminated.push(terminated);
+            out.truncated.push(truncated);
+            out.infos.push(info);
+            out.final_obs.push(final_obs);
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,161 @@
+//! RockCrawl-v0 against the Gymnasium contract and the paper's task and reward.
+#![allow(clippy::unwrap_used)] // test helpers: a failure to build the env is a test failure
+
+use vw_env::{
+    EnvConfig, EnvError, ResetOptions, RockCrawlEnv, Task, Termination, TerrainChoice, VecEnv,
+    check_env,
+};
+use vw_terrain::{Pose2, asset_dir};
+
+fn env(stage: usize) -> RockCrawlEnv {
+    RockCrawlEnv::new(EnvConfig::stage(stage), &asset_dir()).unwrap()
+}
+
+#[test]
+fn env_checker_passes_on_every_stage() {
+    for stage in 1..=4 {
+        let mut e = env(stage);
+        let report = check_env(&mut e, 100 + stage as u64, 12)
+            .unwrap_or_else(|err| panic!("stage {stage}: {err}"));
+        assert!(report.steps > 20);
+    }
+}
+
+#[test]
+fn env_checker_passes_on_scan_terrain() {
+    let cfg = EnvConfig {
+        stage: 4,
+        terrain: TerrainChoice::ScanPatches,
+        ..EnvConfig::default()
+    };
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    check_env(&mut e, 5, 8).unwrap();
+}
+
+#[test]
+fn standing_still_times_out_at_t_with_the_paper_penalty() {
+    let mut e = env(1);
+    let (_, info) = e.reset(Some(3), ResetOptions::default()).unwrap();
+    let mut last = None;
+    for i in 0..150 {
+        let s = e.step([0.0, 0.0]).unwrap();
+        assert!(!s.terminated, "step {i}: {:?}", s.info.termination);
+        // Not moving is "stuck": -w2 every step.
+        assert_eq!(s.info.terms.stuck, -10.0);
+        if i < 149 {
+            assert!(!s.truncated && s.info.terms.timeout == 0.0);
+        }
+        last = Some(s);
+    }
+    let s = last.unwrap();
+    assert!(s.truncated, "the 150th step (15 s) truncates");
+    let d = s.info.distance_to_goal;
+    assert!(
+        (d - info.distance_to_goal).abs() < 0.05,
+        "the vehicle stayed put"
+    );
+    assert!((s.info.terms.timeout + (10.0 * d + 100.0)).abs() < 1e-3);
+    assert!((s.info.time - 15.0).abs() < 1e-4);
+    assert!(matches!(e.step([0.0, 0.0]), Err(EnvError::NeedsReset(_))));
+}
+
+#[test]
+fn driving_at_the_goal_on_flat_ground_succeeds_with_the_bonus() {
+    let cfg = EnvConfig {
+        stage: 1,
+        terrain: TerrainChoice::Preset {
+            name: "stage1".into(),
+        },
+        ..EnvConfig::default()
+    };
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    // A short hop: 0.8 m straight ahead, over the stage-1 rocks (about 1/4 scale).
+    let task = Task {
+        start: Pose2::new(-0.8, 0.0, 0.0),
+        goal: [0.0, 0.0],
+    };
+    e.reset(Some(1), ResetOptions { task: Some(task) }).unwrap();
+    let mut total = 0.0;
+    for _ in 0..150 {
+        let s = e.step([0.35, 0.0]).unwrap();
+        total += s.reward;
+        assert_eq!(s.reward, s.info.terms.total());
+        if s.terminated || s.truncated {
+            assert_eq!(s.info.termination, Some(Termination::Goal), "{:?}", s.info);
+            assert!(s.info.success && s.info.terms.goal == 3000.0);
+            assert!(total > 3000.0);
+            return;
+        }
+    }
+    panic!("did not reach a goal 0.8 m ahead in 15 s");
+}
+
+#[test]
+fn nan_actions_are_errors_and_bad_configs_are_rejected() {
+    let mut e = env(1);
+    assert!(matches!(e.step([0.1, 0.0]), Err(EnvError::NeedsReset(_))));
+    e.reset(Some(0), ResetOptions::default()).unwrap();
+    assert!(matches!(
+        e.step([0.0, f32::NAN]),
+        Err(EnvError::InvalidAction { .. })
+    ));
+    assert!(
+        e.step([0.2, 0.0]).is_ok(),
+        "the env survives a rejected action"
+    );
+    assert!(RockCrawlEnv::new(EnvConfig::stage(5), &asset_dir()).is_err());
+    let nan = EnvConfig {
+        episode_seconds: f32::NAN,
+        ..EnvConfig::default()
+    };
+    assert!(RockCrawlEnv::new(nan, &asset_dir()).is_err());
+    assert!(EnvConfig::from_toml("stage = 2\nepisode_secs = 3\n", "typo").is_err());
+    let cfg = EnvConfig::from_toml("stage = 3\n[reward]\ngoal_bonus = 100.0\n", "ok").unwrap();
+    assert_eq!(
+        (cfg.stage, cfg.reward.goal_bonus, cfg.reward.progress_weight),
+        (3, 100.0, 50.0)
+    );
+}
+
+#[test]
+fn vector_env_autoresets_and_is_reproducible() {
+    let cfg = EnvConfig {
+        episode_seconds: 0.5,
+        ..EnvConfig::stage(2)
+    };
+    let run = || {
+        let mut v = VecEnv::new(&cfg, 3, &asset_dir()).unwrap();
+        let first = v.reset(Some(40)).unwrap();
+        let mut trace = vec![first[0].heading_error.to_bits()];
+        let mut finished = 0;
+        for _ in 0..12 {
+            let s = v.step(&[[0.5, 0.0], [0.3, 0.4], [0.0, 0.0]]).unwrap();
+            for i in 0..3 {
+                if s.terminated[i] || s.truncated[i] {
+                    finished += 1;
+                    let fin = s.final_obs[i]
+                        .as_ref()
+                        .expect("final obs of a finished episode");
+                    // The returned obs is the new episode's first one, not the final one.
+                    assert_ne!(fin, &s.obs[i]);
+                } else {
+                    assert!(s.final_obs[i].is_none());
+                }
+            }
+            trace.extend(s.rewards.iter().map(|r| r.to_bits()));
+        }
+        (trace, finished)
+    };
+    let (a, finished) = run();
+    assert!(
+        finished >= 6,
+        "5-step episodes over 12 steps x 3 envs: {finished}"
+    );
+    assert_eq!(a, run().0);
+    let mut v = VecEnv::new(&cfg, 2, &asset_dir()).unwrap();
+    v.reset(Some(1)).unwrap();
+    assert!(matches!(
+        v.step(&[[0.0, 0.0]]),
+        Err(EnvError::ActionCount { .. })
+    ));
+}
