@@ -1,0 +1,156 @@
+//! The frozen encoder RL uses: crops in, standardised latent vectors out, no autodiff.
+
+use std::path::Path;
+
+use burn::tensor::Device;
+
+use crate::checkpoint::load_checkpoint;
+use crate::config::ModelConfig;
+use crate::error::{LearnError, Result};
+use crate::eval::{LatentNorm, crops_tensor, read_vec};
+use crate::model::Encoder;
+
+/// A pretrained SWAE encoder with its latent normalisation, ready for inference.
+///
+/// `encode_batch` maps `B` crops (`B * size * size` heights in metres, each crop row-major
+/// as [`vw_terrain::CropSampler`] writes it, relative to the ground under the vehicle) to
+/// `B * latent` values `(z - mean) / std`, with the per-dimension statistics of the
+/// training crops saved in the checkpoint.
+#[derive(Debug)]
+pub struct FrozenEncoder {
+    encoder: Encoder,
+    model: ModelConfig,
+    size: usize,
+    mean: Vec<f32>,
+    inv_std: Vec<f32>,
+    norm: LatentNorm,
+    device: Device,
+}
+
+impl FrozenEncoder {
+    /// Loads the encoder of a checkpoint directory on the default (CPU) device.
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
+        Self::load_on(dir, &Device::default())
+    }
+
+    /// Loads the bundled pretrained encoder, `<assets>/swae`.
+    pub fn load_bundled(assets: &Path) -> Result<Self> {
+        Self::load(crate::bundled_encoder_dir(assets))
+    }
+
+    /// Loads the encoder of a checkpoint directory on `device` (autodiff is stripped).
+    pub fn load_on(dir: impl AsRef<Path>, device: &Device) -> Result<Self> {
+        let device = device.clone().inner();
+        let ck = load_checkpoint(dir, &device)?;
+        let size = ck.manifest.crop_size;
+        Self::from_parts(
+            &ck.model.encoder,
+            ck.config.model,
+            size,
+            ck.manifest.norm,
+            &device,
+        )
+    }
+
+    /// Wraps an encoder (moved to `device` without autodiff) with its statistics.
+    pub fn from_parts(
+        encoder: &Encoder,
+        model: ModelConfig,
+        size: usize,
+        norm: LatentNorm,
+        device: &Device,
+    ) -> Result<Self> {
+        use burn::module::Module;
+        model.validate(size)?;
+        norm.validate(model.latent)?;
+        if encoder.latent() != model.latent {
+            return Err(LearnError::InvalidInput(format!(
+                "encoder outputs {} values, config latent is {}",
+                encoder.latent(),
+                model.latent
+            )));
+        }
+        let device = device.clone().inner();
+        let encoder = encoder.valid().to_device(&device);
+        Ok(Self {
+            encoder,
+            size,
+            mean: norm.mean.clone(),
+            inv_std: norm.std.iter().map(|s| 1.0 / s).collect(),
+            norm,
+            model,
+            device,
+        })
+    }
+
+    /// Latent size.
+    pub fn latent(&self) -> usize {
+        self.model.latent
+    }
+
+    /// Crop side (cells).
+    pub fn crop_size(&self) -> usize {
+        self.size
+    }
+
+    /// Values per crop.
+    pub fn crop_len(&self) -> usize {
+        self.size * self.size
+    }
+
+    /// The normalisation statistics.
+    pub fn norm(&self) -> &LatentNorm {
+        &self.norm
+    }
+
+    /// Standardised latents of `batch` crops, `batch * latent` values row-major.
+    pub fn encode_batch(&self, crops: &[f32], batch: usize) -> Result<Vec<f32>> {
+        let mut out = vec![0.0; batch * self.latent()];
+        self.encode_batch_into(crops, batch, &mut out)?;
+        Ok(out)
+    }
+
+    /// Like [`encode_batch`](Self::encode_batch), into `out` (`batch * latent` values).
+    pub fn encode_batch_into(&self, crops: &[f32], batch: usize, out: &mut [f32]) -> Result<()> {
+        let len = self.crop_len();
+        let d = self.latent();
+        if batch == 0 || crops.len() != batch * len {
+            return Err(LearnError::InvalidInput(format!(
+                "encode_batch: {} values for {batch} crops of {len}",
+                crops.len()
+            )));
+        }
+        if out.len() != batch * d {
+            return Err(LearnError::InvalidInput(format!(
+                "encode_batch: output holds {} values, need {batch} x {d}",
+                out.len()
+            )));
+        }
+        if crops.iter().any(|h| !h.is_finite()) {
+            return Err(LearnError::InvalidInput(
+                "encode_batch: non-finite crop height".into(),
+            ));
+        }
+        let x = crops_tensor(
+            crops,
+            batch,
+            self.size,
+            self.model.height_scale,
+            &self.device,
+        );
+        let z = read_vec(self.encoder.forward(x))?;
+        if z.len() != out.len() {
+            return Err(LearnError::Tensor(format!(
+                "encoder returned {} values, expected {}",
+                z.len(),
+                out.len()
+            )));
+        }
+        for (row_out, row_z) in out.chunks_exact_mut(d).zip(z.chunks_exact(d)) {
+            for (k, (o, v)) in row_out.iter_mut().zip(row_z).enumerate() {
+                *o = (v - self.mean[k]) * self.inv_std[k];
+            }
+        }
+        Ok(())
+    }
+}
