@@ -1,5 +1,7 @@
 //! `vw`: the Vertiwheel command line.
 
+mod bench;
+mod sim;
 mod terrain;
 
 use std::path::PathBuf;
@@ -22,6 +24,12 @@ enum Command {
     /// Generate, blend, load and preview terrain.
     #[command(subcommand)]
     Terrain(terrain::TerrainCommand),
+    /// Drive the simulated V4W rock crawler.
+    #[command(subcommand)]
+    Sim(sim::SimCommand),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -29,5 +37,7 @@ fn main() -> anyhow::Result<()> {
     let assets = cli.assets.unwrap_or_else(vw_terrain::asset_dir);
     match cli.command {
         Command::Terrain(cmd) => terrain::run(cmd, &assets),
+        Command::Sim(cmd) => sim::run(cmd, &assets),
+        Command::Bench(cmd) => bench::run(cmd, &assets),
     }
 }

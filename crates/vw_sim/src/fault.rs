@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FaultConfig {
-    /// Largest plausible body speed (m/s); default 20 (ten times the top speed).
+    /// Largest plausible body speed (m/s); default 50 (25x the top speed; a vehicle that
+    /// drives off the map edge falls freely and reaches 20 m/s in 2 s).
     pub max_linear_speed: f32,
     /// Largest plausible body angular speed (rad/s); default 500 (wheels spin at ~35).
     pub max_angular_speed: f32,
@@ -17,7 +18,7 @@ pub struct FaultConfig {
 impl Default for FaultConfig {
     fn default() -> Self {
         Self {
-            max_linear_speed: 20.0,
+            max_linear_speed: 50.0,
             max_angular_speed: 500.0,
             max_position: 1000.0,
         }

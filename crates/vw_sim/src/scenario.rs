@@ -90,7 +90,7 @@ impl Scenario {
     }
 
     /// A rounded ridge `height` m high (cosine-squared profile, 0.3 m base) across the
-    /// path at x = 0, approached at 0.5 m/s for 5 s.
+    /// path at x = 0, approached at 0.5 m/s for 3.5 s.
     pub fn rounded_rock(height: f32) -> Result<Self> {
         let half_base = 0.15;
         let map = terrain(Heightmap::from_fn(201, 61, [4.0, 1.2], |x, _| {
@@ -105,7 +105,7 @@ impl Scenario {
             "rounded_rock",
             map,
             Pose2::new(-0.6, 0.0, 0.0),
-            script("5.0 0.5 0\n", "rounded_rock")?,
+            script("3.5 0.5 0\n", "rounded_rock")?,
         ))
     }
 

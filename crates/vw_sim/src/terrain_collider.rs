@@ -1,9 +1,10 @@
 //! Turning a [`Heightmap`] into a rapier collider.
 //!
-//! Two representations, both exact over the map's triangulation (two triangles per grid
-//! cell): rapier's native heightfield (the default: no per-triangle storage, constant-time
-//! cell lookup) and a triangle mesh with internal-edge fixing. `vw bench sim` measures
-//! both (see `docs/BENCHMARKS.md`).
+//! Two representations, both exact over the (optionally resampled) map's triangulation,
+//! two triangles per grid cell: rapier's native heightfield (no per-triangle storage,
+//! constant-time cell lookup) and a triangle mesh with internal-edge fixing (the default:
+//! its BVH prunes far better under the wide chassis box). `vw bench sim --tradeoff`
+//! measures both (see `docs/BENCHMARKS.md`).
 
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -15,10 +16,12 @@ use crate::error::{Result, SimError};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum TerrainShape {
-    /// rapier's heightfield (with internal-edge fixing). Default.
-    #[default]
+    /// rapier's heightfield (with internal-edge fixing).
     HeightField,
-    /// A triangle mesh of the same grid (with internal-edge fixing).
+    /// A triangle mesh of the same grid (with internal-edge fixing). Default: its BVH
+    /// culls the triangles under the chassis box much better (about 2x faster on the
+    /// stage-4 course, see `docs/BENCHMARKS.md`).
+    #[default]
     TriMesh,
 }
 
@@ -39,20 +42,26 @@ impl std::str::FromStr for TerrainShape {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TerrainColliderConfig {
-    /// Representation; default [`TerrainShape::HeightField`].
+    /// Representation; default [`TerrainShape::TriMesh`].
     pub shape: TerrainShape,
     /// Coulomb friction of the ground; default 1.0 (rubber on rock/wood, dry).
     pub friction: f32,
     /// Restitution; default 0.
     pub restitution: f32,
+    /// If set, the collider samples the map (bilinearly) on a grid about this many metres
+    /// apart instead of using the map's own grid, when that is finer; default 0.02. The
+    /// paper-scale maps have 1 cm cells; rocks are ~0.3 m, and collision cost grows with
+    /// the number of cells under the wheels and chassis.
+    pub cell_size: Option<f32>,
 }
 
 impl Default for TerrainColliderConfig {
     fn default() -> Self {
         Self {
-            shape: TerrainShape::HeightField,
+            shape: TerrainShape::TriMesh,
             friction: 1.0,
             restitution: 0.0,
+            cell_size: Some(0.02),
         }
     }
 }
@@ -74,6 +83,8 @@ impl TerrainColliderConfig {
                 reason: "must be in [0, 1]".into(),
             });
         }
+        let resampled = self.resample(map)?;
+        let map = resampled.as_ref().unwrap_or(map);
         let builder = match self.shape {
             TerrainShape::HeightField => heightfield(map),
             TerrainShape::TriMesh => trimesh(map)?,
@@ -83,6 +94,31 @@ impl TerrainColliderConfig {
             .restitution(self.restitution)
             .collision_groups(crate::vehicle::TERRAIN_GROUPS)
             .build())
+    }
+}
+
+impl TerrainColliderConfig {
+    /// The map resampled to `cell_size`, if that is coarser than the map's own grid.
+    fn resample(&self, map: &Heightmap) -> Result<Option<Heightmap>> {
+        let Some(cell) = self.cell_size else {
+            return Ok(None);
+        };
+        if !(cell.is_finite() && cell > 0.0) {
+            return Err(SimError::InvalidConfig {
+                field: "terrain.cell_size".into(),
+                value: f64::from(cell),
+                reason: "must be finite and > 0".into(),
+            });
+        }
+        let [dx, dy] = map.cell_size();
+        if cell <= dx.max(dy) * 1.01 {
+            return Ok(None);
+        }
+        let [ex, ey] = map.extent();
+        let n = |e: f32| ((e / cell).round() as usize).max(1) + 1;
+        Heightmap::from_fn(n(ex), n(ey), [ex, ey], |x, y| map.height_at_clamped(x, y))
+            .map(Some)
+            .map_err(|e| SimError::Terrain(e.to_string()))
     }
 }
 
