@@ -1,0 +1,17 @@
+//! The paper's baselines (section 4.A), both behind [`vw_env::Policy`]:
+//!
+//! - [`OptimisticPlanner`]: assumes flat terrain; steers the heading error to zero at a
+//!   constant cruise speed.
+//! - [`NaivePlanner`]: reads the local elevation crop, splits the part ahead into five
+//!   regions and drives toward the one most like the ground the vehicle stands on.
+
+mod naive;
+mod optimistic;
+
+pub use naive::{NaiveConfig, NaivePlanner, RegionScore};
+pub use optimistic::{OptimisticConfig, OptimisticPlanner};
+
+/// Proportional normalised steering toward `angle` (rad): `gain * angle`, clipped to `[-1, 1]`.
+pub(crate) fn steer_toward(angle: f32, gain: f32) -> f32 {
+    (gain * angle).clamp(-1.0, 1.0)
+}
