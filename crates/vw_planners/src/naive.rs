@@ -198,7 +198,7 @@ mod tests {
         // Ahead-left rough (a 10 cm checkerboard), ahead-right and underfoot flat: the
         // roughness outweighs the detour (goal_weight), so it goes right.
         let rough = |r: usize, c: usize| {
-            if r < N / 4 && c < N / 2 && (r + c) % 2 == 0 {
+            if r < N / 4 && c < N / 2 && (r + c).is_multiple_of(2) {
                 0.1
             } else {
                 0.0
