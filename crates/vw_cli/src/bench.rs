@@ -57,8 +57,20 @@ struct Timing {
     terrain: String,
     physics_steps: u64,
     median_wall_s: f64,
+    /// Median CPU seconds of the stepping thread (Linux), else the wall time.
+    median_cpu_s: f64,
+    /// Steps per CPU-second of one core (per wall second where CPU time is unavailable).
     physics_steps_per_s: f64,
+    /// Steps per wall-clock second (lower than the above on a loaded machine).
+    wall_physics_steps_per_s: f64,
     real_time_factor: f64,
+}
+
+/// CPU time consumed by the calling thread (s), from `/proc/thread-self/schedstat`.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -85,6 +97,7 @@ struct TradeoffRow {
     solver_iterations: usize,
     prediction_distance: f32,
     collider: String,
+    collider_cell_m: Option<f32>,
     stage4_steps_per_s: f64,
     real_time_factor: f64,
     max_position_error_m: f32,
@@ -134,31 +147,43 @@ fn time_drive(
     name: &str,
 ) -> Result<Timing> {
     let mut walls = Vec::new();
+    let mut cpus = Vec::new();
     let n = (seconds / cfg.control_dt).round() as u64;
     let per_control = cfg.substeps() as u64;
     for _ in 0..repeats.max(1) {
         let mut sim = Simulator::new(map, model.clone(), *cfg)?;
         sim.spawn(start_on(map))?;
         let mut wall = 0.0;
+        let mut cpu = 0.0;
         for _ in 0..n {
             let t0 = Instant::now();
+            let c0 = thread_cpu_s();
             let r = sim.step(DriveCommand::new(BENCH_SPEED, BENCH_STEER));
-            wall += t0.elapsed().as_secs_f64();
+            let dt = t0.elapsed().as_secs_f64();
+            wall += dt;
+            cpu += match (c0, thread_cpu_s()) {
+                (Some(a), Some(b)) => b - a,
+                _ => dt,
+            };
             // Off the course or faulted: start over (untimed), as an episode would.
             if !r.is_ok_and(|s| s.on_map) {
                 sim.spawn(start_on(map))?;
             }
         }
         walls.push(wall);
+        cpus.push(cpu);
     }
     let steps = n * per_control;
     let wall = median(walls);
-    let sps = steps as f64 / wall.max(1e-9);
+    let cpu = median(cpus);
+    let sps = steps as f64 / cpu.max(1e-9);
     Ok(Timing {
         terrain: name.to_string(),
         physics_steps: steps,
         median_wall_s: wall,
+        median_cpu_s: cpu,
         physics_steps_per_s: sps,
+        wall_physics_steps_per_s: steps as f64 / wall.max(1e-9),
         real_time_factor: sps * f64::from(cfg.physics_dt),
     })
 }
@@ -283,7 +308,17 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                     "prediction 0.02 (rapier default)",
                     cfg.with_prediction_distance(0.02),
                 ),
-                ("trimesh collider", {
+                ("collider on the map's 1 cm grid", {
+                    let mut c = cfg;
+                    c.terrain.cell_size = None;
+                    c
+                }),
+                ("collider grid 3 cm", {
+                    let mut c = cfg;
+                    c.terrain.cell_size = Some(0.03);
+                    c
+                }),
+                ("other terrain collider", {
                     let mut c = cfg;
                     c.terrain.shape = match cfg.terrain.shape {
                         TerrainShape::HeightField => TerrainShape::TriMesh,
@@ -302,6 +337,7 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                     solver_iterations: c.solver_iterations,
                     prediction_distance: c.prediction_distance,
                     collider: format!("{:?}", c.terrain.shape),
+                    collider_cell_m: c.terrain.cell_size,
                     stage4_steps_per_s: t.physics_steps_per_s,
                     real_time_factor: t.real_time_factor,
                     max_position_error_m: f.iter().map(|r| r.position_error_m).fold(0.0, f32::max),
@@ -337,8 +373,14 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
     );
     for t in [&report.flat, &report.stage4] {
         println!(
-            "  {:<7} one core: {:>8.0} physics steps/s, {:>6.1}x real time ({} steps, median of {})",
-            t.terrain, t.physics_steps_per_s, t.real_time_factor, t.physics_steps, a.repeats
+            "  {:<7} one core: {:>8.0} physics steps/s per CPU-second, {:>6.1}x real time \
+             ({:.0} steps/s wall; {} steps, median of {})",
+            t.terrain,
+            t.physics_steps_per_s,
+            t.real_time_factor,
+            t.wall_physics_steps_per_s,
+            t.physics_steps,
+            a.repeats
         );
     }
     let p = &report.parallel;
@@ -365,13 +407,17 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
         );
         println!("|---|---|---|---|---|---|---|---|---|");
         for r in rows {
+            let cell = r
+                .collider_cell_m
+                .map_or_else(|| "map grid".to_string(), |c| format!("{} cm", c * 100.0));
             println!(
-                "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.4} | {:.2} |",
+                "| {} | {} | {} | {} | {} {} | {:.0} | {:.0} | {:.4} | {:.2} |",
                 r.setting,
                 r.physics_dt * 1000.0,
                 r.solver_iterations,
                 r.prediction_distance,
                 r.collider,
+                cell,
                 r.stage4_steps_per_s,
                 r.real_time_factor,
                 r.max_position_error_m,

@@ -39,6 +39,9 @@ pub struct SimOptions {
     /// Override the terrain collider: heightfield or trimesh.
     #[arg(long)]
     pub collider: Option<TerrainShape>,
+    /// Override the terrain collider's grid spacing (m); 0 = the map's own grid.
+    #[arg(long)]
+    pub collider_cell: Option<f32>,
 }
 
 impl SimOptions {
@@ -66,6 +69,9 @@ impl SimOptions {
         }
         if let Some(c) = self.collider {
             cfg.terrain.shape = c;
+        }
+        if let Some(c) = self.collider_cell {
+            cfg.terrain.cell_size = (c > 0.0).then_some(c);
         }
         cfg.validate()?;
         Ok(cfg)

@@ -110,7 +110,7 @@ impl Scenario {
     }
 
     /// A vertical step `height` m high at x = 0 (1 cm cells, so the face is a 1 cm wide
-    /// ramp), approached at 0.5 m/s for 5 s.
+    /// ramp), approached at 0.5 m/s for 3.5 s.
     pub fn step(height: f32) -> Result<Self> {
         let map = terrain(Heightmap::from_fn(301, 101, [3.0, 1.0], |x, _| {
             if x >= 0.0 { height } else { 0.0 }
@@ -119,7 +119,7 @@ impl Scenario {
             "step",
             map,
             Pose2::new(-0.5, 0.0, 0.0),
-            script("5.0 0.5 0\n", "step")?,
+            script("3.5 0.5 0\n", "step")?,
         ))
     }
 
