@@ -18,6 +18,10 @@ fn drives_straight_on_flat_ground_at_the_commanded_speed() {
     let travelled = out.end().position[0] - out.start.position[0];
     assert!(travelled > 3.0, "only travelled {travelled} m");
     let drift = out.lateral_drift_over(3.0);
+    eprintln!(
+        "straight: lateral drift {drift:.4} m over 3 m, end speed {:.3} m/s",
+        out.end().speed
+    );
     assert!(drift < 0.02, "lateral drift {drift} m over 3 m");
     // Speed over the last second (after the 1 m/s command has been held for 3 s).
     let tail = &out.trajectory[out.trajectory.len() - 10..];
@@ -115,6 +119,11 @@ fn tilt_table_side_tip_over_angle_matches_the_static_formula() {
     )
     .expect("never tipped");
     let err = (tip - expected).abs().to_degrees();
+    eprintln!(
+        "tilt table: tipped at {:.2} deg, atan((track/2)/cg) = {:.2} deg",
+        tip.to_degrees(),
+        expected.to_degrees()
+    );
     assert!(
         err < 3.0,
         "tipped at {:.2} deg, formula atan((track/2)/cg) = {:.2} deg",
@@ -123,6 +132,8 @@ fn tilt_table_side_tip_over_angle_matches_the_static_formula() {
     );
 }
 
+/// Tilts the ground under the braked vehicle nose-up to `theta_deg` over 1 s, then
+/// returns how far it moves in the following 2 s.
 fn slide_after_tilt(mu: f32, theta_deg: f32) -> f32 {
     let mut m = model();
     m.wheel.friction = mu;
@@ -130,17 +141,21 @@ fn slide_after_tilt(mu: f32, theta_deg: f32) -> f32 {
     let mut cfg = SimConfig::default();
     cfg.terrain.friction = mu;
     let mut sim = Simulator::new(&map, m, cfg).unwrap();
-    let s0 = sim.spawn(Pose2::new(0.0, 0.0, 0.0)).unwrap();
+    sim.spawn(Pose2::new(0.0, 0.0, 0.0)).unwrap();
     let theta = theta_deg.to_radians();
     let g = 9.81f32;
-    // Tilt nose-up over 1 s (gravity towards -x), then hold 2 s, braked.
+    let mut held_from = None;
     for k in 1..=30 {
         let t = theta * (k as f32 / 10.0).min(1.0);
         sim.set_gravity([-g * t.sin(), 0.0, -g * t.cos()]);
-        sim.step(DriveCommand::stop()).unwrap();
+        let s = sim.step(DriveCommand::stop()).unwrap();
+        if k == 10 {
+            held_from = Some(s.position);
+        }
     }
     let s = sim.state().unwrap();
-    ((s.position[0] - s0.position[0]).powi(2) + (s.position[1] - s0.position[1]).powi(2)).sqrt()
+    let p0 = held_from.unwrap();
+    ((s.position[0] - p0[0]).powi(2) + (s.position[1] - p0[1]).powi(2)).sqrt()
 }
 
 #[test]
@@ -149,6 +164,11 @@ fn braked_vehicle_holds_below_the_friction_angle_and_slides_above() {
     let limit = mu.atan().to_degrees(); // 26.6 deg
     let held = slide_after_tilt(mu, limit - 4.0);
     let slid = slide_after_tilt(mu, limit + 4.0);
+    eprintln!(
+        "friction mu = {mu}: moved {held:.4} m at {:.1} deg, {slid:.3} m at {:.1} deg",
+        limit - 4.0,
+        limit + 4.0
+    );
     assert!(held < 0.01, "moved {held} m at {} deg", limit - 4.0);
     assert!(slid > 0.2, "moved only {slid} m at {} deg", limit + 4.0);
 }
@@ -207,4 +227,55 @@ fn steering_left_turns_left() {
     assert!(s.yaw > 0.3, "yaw {}", s.yaw);
     assert!(s.position[1] > -1.0);
     assert!((s.steering - 0.4).abs() < 1e-4);
+}
+
+#[test]
+fn heightfield_collider_drives_like_the_trimesh() {
+    let sc = Scenario::straight().unwrap();
+    let mut cfg = SimConfig::default();
+    cfg.terrain.shape = vw_sim::TerrainShape::HeightField;
+    let a = sc.run(&model(), &cfg).unwrap();
+    let b = sc.run(&model(), &SimConfig::default()).unwrap();
+    let d = vw_sim::scenario::StateDifference::between(a.end(), b.end());
+    assert!(d.position < 0.01 && d.angle < 0.01, "{d:?}");
+}
+
+#[test]
+fn random_driving_on_the_stage4_course_never_panics() {
+    let map = vw_terrain::TerrainPreset::stage(4)
+        .unwrap()
+        .build(&vw_terrain::asset_dir())
+        .unwrap();
+    let mut sim = Simulator::new(&map, model(), SimConfig::default()).unwrap();
+    let mut seed = 7u64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % 10_000) as f32 / 10_000.0
+    };
+    for _ in 0..4 {
+        let start = Pose2::new(
+            -1.0 + 2.0 * uniform(),
+            -0.3 + 0.6 * uniform(),
+            6.0 * uniform(),
+        );
+        let s0 = sim.spawn(start).unwrap();
+        assert!(s0.on_map && !s0.flipped, "{s0:?}");
+        for _ in 0..30 {
+            let cmd = DriveCommand::from_normalized(
+                2.0 * uniform() - 1.0,
+                2.0 * uniform() - 1.0,
+                sim.model(),
+            )
+            .unwrap();
+            match sim.step(cmd) {
+                Ok(s) if s.on_map => {}
+                Ok(_) => break,
+                // A fault is a value the caller handles, never a panic.
+                Err(vw_sim::SimError::Fault(_)) => break,
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
 }
