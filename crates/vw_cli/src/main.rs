@@ -2,6 +2,7 @@
 
 mod bench;
 mod sim;
+mod swae;
 mod terrain;
 
 use std::path::PathBuf;
@@ -30,6 +31,9 @@ enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Pretrain, evaluate and benchmark the SWAE elevation encoder.
+    #[command(subcommand)]
+    Swae(swae::SwaeCommand),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -39,5 +43,6 @@ fn main() -> anyhow::Result<()> {
         Command::Terrain(cmd) => terrain::run(cmd, &assets),
         Command::Sim(cmd) => sim::run(cmd, &assets),
         Command::Bench(cmd) => bench::run(cmd, &assets),
+        Command::Swae(cmd) => swae::run(cmd, &assets),
     }
 }

@@ -41,7 +41,7 @@ impl Default for SwaeConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DatasetConfig {
-    /// Number of training crops. Default 12288.
+    /// Number of training crops. Default 16384.
     pub train_crops: usize,
     /// Number of held-out crops (a separate random stream of poses). Default 1024.
     pub heldout_crops: usize,
@@ -61,7 +61,7 @@ pub struct DatasetConfig {
 impl Default for DatasetConfig {
     fn default() -> Self {
         Self {
-            train_crops: 12288,
+            train_crops: 16384,
             heldout_crops: 1024,
             stages: vec![1, 2, 3, 4],
             include_scans: true,
@@ -82,7 +82,8 @@ impl Default for DatasetConfig {
 pub struct ModelConfig {
     /// Latent size. Default 64, as the original.
     pub latent: usize,
-    /// Output channels of each encoder convolution. Default `[8, 16, 32, 32]` (64 -> 4 cells).
+    /// Output channels of each encoder convolution. Default `[4, 8, 16, 32]` (64 -> 4 cells):
+    /// about 0.5 M multiply-adds per crop, sized for the per-step cost in RL.
     pub channels: Vec<usize>,
     /// Heights are divided by this before entering the network (m). Default 0.1.
     pub height_scale: f32,
@@ -94,7 +95,7 @@ impl Default for ModelConfig {
     fn default() -> Self {
         Self {
             latent: 64,
-            channels: vec![8, 16, 32, 32],
+            channels: vec![4, 8, 16, 32],
             height_scale: 0.1,
             leaky_slope: 0.2,
         }
@@ -115,11 +116,11 @@ pub enum Prior {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
-    /// Passes over the training crops. Default 8.
+    /// Passes over the training crops. Default 10.
     pub epochs: usize,
     /// Crops per step. Default 64.
     pub batch_size: usize,
-    /// Adam learning rate at the start. Default 2e-3.
+    /// Adam learning rate at the start. Default 5e-3.
     pub learning_rate: f64,
     /// The learning rate decays on a cosine to this fraction of its start. Default 0.05.
     pub final_lr_fraction: f64,
@@ -141,9 +142,9 @@ pub struct TrainConfig {
 impl Default for TrainConfig {
     fn default() -> Self {
         Self {
-            epochs: 8,
+            epochs: 10,
             batch_size: 64,
-            learning_rate: 2e-3,
+            learning_rate: 5e-3,
             final_lr_fraction: 0.05,
             l1_weight: 0.0,
             swd_weight: 1.0,

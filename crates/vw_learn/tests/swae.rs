@@ -386,7 +386,7 @@ fn nan_and_out_of_range_config_values_are_rejected() {
         SwaeConfig::default()
     );
     for (field, bad) in [
-        ("learning_rate = 0.002", "learning_rate = nan"),
+        ("learning_rate = 0.005", "learning_rate = nan"),
         ("swd_weight = 1.0", "swd_weight = -1.0"),
         ("swd_power = 2.0", "swd_power = inf"),
         ("latent = 64", "latent = 0"),
@@ -510,4 +510,28 @@ fn terrain_crops_come_from_every_stage_and_the_scans_deterministically() {
         .fold(0.0f32, f32::max);
     assert!(max_centre < 1e-3, "centre height {max_centre}");
     assert!(a.crops().iter().any(|h| h.abs() > 0.05), "all crops flat");
+}
+
+#[test]
+fn the_bundled_encoder_loads_and_encodes() {
+    let dir = vw_learn::bundled_encoder_dir(&vw_terrain::asset_dir());
+    let enc = FrozenEncoder::load(&dir).unwrap();
+    assert_eq!(enc.crop_size(), 64);
+    assert_eq!(enc.latent(), SwaeConfig::default().model.latent);
+    let (config, manifest) = vw_learn::checkpoint::read_manifest(&dir).unwrap();
+    assert_eq!(
+        config,
+        SwaeConfig::default(),
+        "bundled encoder not trained with the defaults"
+    );
+    assert!(manifest.training.heldout_rmse_m.is_some());
+    // Real crops: the bundled encoder standardises them to moderate values.
+    let mut dc = SwaeConfig::default().dataset;
+    dc.stages = vec![3];
+    dc.include_scans = false;
+    let (sources, n) = build_sources(&dc, &vw_terrain::asset_dir()).unwrap();
+    let set = CropDataset::sample(&dc, &sources, n, 16, 5, 9).unwrap();
+    let z = enc.encode_batch(set.crops(), 16).unwrap();
+    assert_eq!(z.len(), 16 * enc.latent());
+    assert!(z.iter().all(|v| v.is_finite() && v.abs() < 20.0));
 }

@@ -1,0 +1,630 @@
+//! `vw swae ...`: SWAE elevation-encoder data sets, pretraining, evaluation and benchmark.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use vw_learn::checkpoint::{CONFIG_FILE, load_checkpoint};
+use vw_learn::dataset::dataset_paths;
+use vw_learn::eval::reconstruct;
+use vw_learn::{
+    CropDataset, Device, EpochRecord, EvalReport, FrozenEncoder, SwaeConfig, TrainingSummary,
+    evaluate, generate_datasets, save_checkpoint, train,
+};
+use vw_viz::Colormap;
+
+#[derive(Debug, Subcommand)]
+pub enum SwaeCommand {
+    /// Sample the training and held-out crop sets and write them as `.vwcrops` files.
+    Dataset(DatasetArgs),
+    /// Pretrain the encoder; writes the checkpoint, config, training log (CSV + PNG) and
+    /// the held-out evaluation.
+    Train(TrainArgs),
+    /// Held-out reconstruction RMSE (m) vs the crop-mean baseline, and a PNG of crops beside
+    /// their reconstructions.
+    Eval(EvalArgs),
+    /// Encoder forward cost (microseconds per crop) at several batch sizes.
+    Bench(BenchArgs),
+    /// Print the default configuration (TOML).
+    Config,
+}
+
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    /// Config TOML (its `[dataset]` and `seed` are used); default: the built-in defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output directory (`train.vwcrops`, `heldout.vwcrops`).
+    #[arg(long, default_value = "runs/swae-data")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Config TOML; default: the built-in defaults (those of the bundled encoder).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Crop set directory: loaded if it holds both `.vwcrops` files, else sampled and saved
+    /// there. Without it the crops are sampled in memory.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Checkpoint directory to write.
+    #[arg(long, default_value = "runs/swae")]
+    out: PathBuf,
+    /// Override the config's epochs.
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Override the config's seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Checkpoint directory; default the bundled encoder, `<assets>/swae`.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Crop set directory holding `heldout.vwcrops`; default: re-sample the held-out set
+    /// the checkpoint's config describes (same seed, same crops).
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Where to write `eval.md`, `eval.json` and `reconstructions.png`; default the
+    /// checkpoint directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Crops shown in the PNG.
+    #[arg(long, default_value_t = 8)]
+    show: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Checkpoint directory; default the bundled encoder.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Batch sizes to time.
+    #[arg(long, value_delimiter = ',', default_value = "1,16,64")]
+    batches: Vec<usize>,
+    /// Minimum timed seconds per batch size.
+    #[arg(long, default_value_t = 2.0)]
+    seconds: f64,
+    /// Worker threads for the tensor backend (1 = one core).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+}
+
+pub fn run(cmd: SwaeCommand, assets: &Path) -> Result<()> {
+    match cmd {
+        SwaeCommand::Dataset(a) => dataset(&a, assets),
+        SwaeCommand::Train(a) => train_cmd(&a, assets),
+        SwaeCommand::Eval(a) => eval_cmd(&a, assets),
+        SwaeCommand::Bench(a) => bench(&a, assets),
+        SwaeCommand::Config => {
+            print!("{}", SwaeConfig::default().to_toml()?);
+            Ok(())
+        }
+    }
+}
+
+fn load_config(path: Option<&Path>) -> Result<SwaeConfig> {
+    Ok(match path {
+        Some(p) => SwaeConfig::from_file(p)?,
+        None => SwaeConfig::default(),
+    })
+}
+
+fn sample_sets(config: &SwaeConfig, assets: &Path) -> Result<(CropDataset, CropDataset)> {
+    let t = Instant::now();
+    let sets = generate_datasets(&config.dataset, assets, config.seed)
+        .context("sampling crops from the stage terrains and scans")?;
+    eprintln!(
+        "sampled {} training + {} held-out crops in {:.1} s",
+        sets.0.len(),
+        sets.1.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(sets)
+}
+
+fn dataset(a: &DatasetArgs, assets: &Path) -> Result<()> {
+    let config = load_config(a.config.as_deref())?;
+    let (train_set, heldout) = sample_sets(&config, assets)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let (tp, hp) = dataset_paths(&a.out);
+    train_set.save(&tp)?;
+    heldout.save(&hp)?;
+    println!("wrote {} and {}", tp.display(), hp.display());
+    Ok(())
+}
+
+fn matches_config(set: &CropDataset, config: &SwaeConfig, want: usize) -> bool {
+    set.size() == config.dataset.crop.size && set.seed() == config.seed && set.len() == want
+}
+
+fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
+    let mut config = load_config(a.config.as_deref())?;
+    if let Some(e) = a.epochs {
+        config.train.epochs = e;
+    }
+    if let Some(s) = a.seed {
+        config.seed = s;
+    }
+    config.validate()?;
+    let (train_set, heldout) = match &a.data {
+        Some(dir) => {
+            let (tp, hp) = dataset_paths(dir);
+            if tp.exists() && hp.exists() {
+                let t = CropDataset::load(&tp)?;
+                let h = CropDataset::load(&hp)?;
+                if !matches_config(&t, &config, config.dataset.train_crops)
+                    || !matches_config(&h, &config, config.dataset.heldout_crops)
+                {
+                    bail!(
+                        "the crop sets in {} (seed {}, {} + {} crops of {}) do not match the \
+                         config (seed {}, {} + {} of {}); use another --data directory",
+                        dir.display(),
+                        t.seed(),
+                        t.len(),
+                        h.len(),
+                        t.size(),
+                        config.seed,
+                        config.dataset.train_crops,
+                        config.dataset.heldout_crops,
+                        config.dataset.crop.size
+                    );
+                }
+                eprintln!(
+                    "loaded {} + {} crops from {}",
+                    t.len(),
+                    h.len(),
+                    dir.display()
+                );
+                (t, h)
+            } else {
+                let (t, h) = sample_sets(&config, assets)?;
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+                t.save(&tp)?;
+                h.save(&hp)?;
+                (t, h)
+            }
+        }
+        None => sample_sets(&config, assets)?,
+    };
+
+    let bs = config.train.batch_size.min(train_set.len());
+    let total = (train_set.len() / bs.max(1) * config.train.epochs) as u64;
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, ETA {eta} {msg}",
+        )?
+        .progress_chars("=> "),
+    );
+    let device = Device::default();
+    let trained = train(&config, &train_set, Some(&heldout), &device, |p| {
+        bar.set_position(p.step as u64);
+        if p.step % 10 == 0 {
+            bar.set_message(format!(
+                "epoch {}/{} loss {:.4} (mse {:.4}, swd {:.4})",
+                p.epoch, p.epochs, p.last.loss, p.last.mse, p.last.swd
+            ));
+        }
+    })?;
+    bar.finish_and_clear();
+    let last = trained.log.last().context("no epoch ran")?;
+    let summary = TrainingSummary {
+        epochs: config.train.epochs,
+        steps: last.steps,
+        train_crops: train_set.len(),
+        final_loss: last.losses.loss,
+        heldout_rmse_m: last.heldout_rmse_m,
+        wall_s: trained.wall_s,
+        vw_learn_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    save_checkpoint(&a.out, &config, &trained.model, &trained.norm, summary)?;
+    write_log(&a.out, &trained.log)?;
+    for r in &trained.log {
+        eprintln!(
+            "epoch {:>3}: loss {:.4}  mse {:.4}  swd {:.4}  train RMSE {:.1} mm  held-out {:.1} mm  ({:.0} s)",
+            r.epoch,
+            r.losses.loss,
+            r.losses.mse,
+            r.losses.swd,
+            r.train_rmse_m * 1e3,
+            r.heldout_rmse_m.unwrap_or(f32::NAN) * 1e3,
+            r.wall_s
+        );
+    }
+    let report = evaluate(&trained.model, &config.model, &heldout, &device)?;
+    write_eval(
+        &a.out,
+        &report,
+        &config,
+        &trained.model,
+        &heldout,
+        8,
+        &device,
+    )?;
+    println!(
+        "trained in {:.1} s; held-out RMSE {:.1} mm vs crop-mean baseline {:.1} mm; wrote {}",
+        trained.wall_s,
+        report.overall.rmse_m * 1e3,
+        report.overall.mean_baseline_rmse_m * 1e3,
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn write_log(dir: &Path, log: &[EpochRecord]) -> Result<()> {
+    let mut csv = String::from(EpochRecord::CSV_HEADER);
+    csv.push('\n');
+    for r in log {
+        csv.push_str(&r.csv_line());
+        csv.push('\n');
+    }
+    let p = dir.join("train_log.csv");
+    std::fs::write(&p, csv).with_context(|| format!("writing {}", p.display()))?;
+    loss_png(&dir.join("loss.png"), log)
+}
+
+fn ensure_font() -> Result<()> {
+    static OK: OnceLock<bool> = OnceLock::new();
+    let ok = *OK.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        bail!("the bundled DejaVu font did not load")
+    }
+}
+
+fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<()> {
+    let img = image::RgbImage::from_raw(w, h, buf).context("image buffer size")?;
+    img.save_with_format(path, image::ImageFormat::Png)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing: {e}")
+}
+
+/// Reads one number from a log record.
+type Metric = fn(&EpochRecord) -> f32;
+
+/// Loss terms (log scale) and RMSE (mm) per epoch, side by side.
+fn loss_png(path: &Path, log: &[EpochRecord]) -> Result<()> {
+    ensure_font()?;
+    let (w, h) = (1100u32, 420u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let (left, right) = root.split_horizontally(w / 2);
+        let epochs = log.len().max(2) as f32;
+        let series: [(&str, RGBColor, Metric); 3] = [
+            ("total loss", RGBColor(31, 119, 180), |r| r.losses.loss),
+            ("MSE (scaled)", RGBColor(255, 127, 14), |r| r.losses.mse),
+            ("sliced W2^2", RGBColor(44, 160, 44), |r| r.losses.swd),
+        ];
+        let vals: Vec<f32> = log
+            .iter()
+            .flat_map(|r| series.iter().map(move |s| (s.2)(r)))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let lo = vals.iter().copied().fold(f32::INFINITY, f32::min).min(1.0) * 0.8;
+        let hi = vals.iter().copied().fold(0.0f32, f32::max).max(lo * 2.0) * 1.25;
+        let mut chart = ChartBuilder::on(&left)
+            .caption("SWAE training loss", ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(1f32..epochs, (lo..hi).log_scale())
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc("loss (log)")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        for (name, color, f) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    log.iter().map(|r| (r.epoch as f32, f(r).max(lo))),
+                    color.stroke_width(2),
+                ))
+                .map_err(draw_err)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+
+        let rm: Vec<f32> = log
+            .iter()
+            .flat_map(|r| [r.train_rmse_m, r.heldout_rmse_m.unwrap_or(r.train_rmse_m)])
+            .map(|v| v * 1e3)
+            .collect();
+        let top = rm.iter().copied().fold(0.0f32, f32::max).max(1.0) * 1.15;
+        let mut chart = ChartBuilder::on(&right)
+            .caption("Reconstruction RMSE", ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(50)
+            .build_cartesian_2d(1f32..epochs, 0f32..top)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc("RMSE (mm)")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        let train_c = RGBColor(31, 119, 180);
+        chart
+            .draw_series(LineSeries::new(
+                log.iter().map(|r| (r.epoch as f32, r.train_rmse_m * 1e3)),
+                train_c.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label("training (epoch mean)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], train_c));
+        let held_c = RGBColor(214, 39, 40);
+        chart
+            .draw_series(LineSeries::new(
+                log.iter()
+                    .filter_map(|r| r.heldout_rmse_m.map(|v| (r.epoch as f32, v * 1e3))),
+                held_c.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label("held-out (end of epoch)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], held_c));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    save_rgb(path, w, h, buf)
+}
+
+/// Crops (top row) above their reconstructions (bottom row), each pair on its own colour
+/// range, with the pair's RMSE.
+fn reconstructions_png(path: &Path, set: &CropDataset, recon: &[f32], show: usize) -> Result<()> {
+    ensure_font()?;
+    let n = show.min(set.len()).max(1);
+    let size = set.size();
+    let scale = 3usize;
+    let tile = size * scale;
+    let pad = 10usize;
+    let head = 30usize;
+    let label = 20usize;
+    let w = n * (tile + pad) + pad + 110;
+    let h = head + 2 * (tile + label) + pad;
+    let mut buf = vec![255u8; w * h * 3];
+    let len = set.crop_len();
+    // Spread the shown crops over the set (it is in sampling order, sources mixed).
+    let picks: Vec<usize> = (0..n).map(|i| i * set.len() / n).collect();
+    for (k, &i) in picks.iter().enumerate() {
+        let crop = set.crop(i);
+        let rec = &recon[i * len..(i + 1) * len];
+        let lo = crop
+            .iter()
+            .chain(rec)
+            .copied()
+            .fold(f32::INFINITY, f32::min);
+        let hi = crop
+            .iter()
+            .chain(rec)
+            .copied()
+            .fold(f32::NEG_INFINITY, f32::max);
+        let span = (hi - lo).max(1e-3);
+        for (row, data) in [crop, rec].into_iter().enumerate() {
+            let x0 = 110 + pad + k * (tile + pad);
+            let y0 = head + row * (tile + label) + label;
+            for r in 0..size {
+                for c in 0..size {
+                    let [cr, cg, cb] = Colormap::Viridis.rgb((data[r * size + c] - lo) / span);
+                    for dy in 0..scale {
+                        for dx in 0..scale {
+                            let o = ((y0 + r * scale + dy) * w + x0 + c * scale + dx) * 3;
+                            buf[o] = cr;
+                            buf[o + 1] = cg;
+                            buf[o + 2] = cb;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
+        let font = ("sans-serif", 14).into_font().color(&BLACK);
+        root.draw_text(
+            "Held-out crops (top) and SWAE reconstructions (bottom); heading up, colours per pair",
+            &("sans-serif", 16).into_font().color(&BLACK),
+            (pad as i32, 6),
+        )
+        .map_err(draw_err)?;
+        root.draw_text(
+            "crop",
+            &font,
+            (pad as i32, (head + label + tile / 2) as i32),
+        )
+        .map_err(draw_err)?;
+        root.draw_text(
+            "reconstruction",
+            &font,
+            (pad as i32, (head + 2 * label + tile + tile / 2) as i32),
+        )
+        .map_err(draw_err)?;
+        for (k, &i) in picks.iter().enumerate() {
+            let crop = set.crop(i);
+            let rec = &recon[i * len..(i + 1) * len];
+            let lo = crop.iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = crop.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let rmse = (crop
+                .iter()
+                .zip(rec)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f32>()
+                / len as f32)
+                .sqrt();
+            let x0 = (110 + pad + k * (tile + pad)) as i32;
+            let name = &set.source_names()[usize::from(set.sources()[i])];
+            root.draw_text(
+                &format!("{name} {:.0} mm", (hi - lo) * 1e3),
+                &("sans-serif", 12).into_font().color(&BLACK),
+                (x0, (head + 3) as i32),
+            )
+            .map_err(draw_err)?;
+            root.draw_text(
+                &format!("RMSE {:.1} mm", rmse * 1e3),
+                &("sans-serif", 12).into_font().color(&BLACK),
+                (x0, (head + tile + label + 3) as i32),
+            )
+            .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    save_rgb(path, w as u32, h as u32, buf)
+}
+
+fn write_eval(
+    dir: &Path,
+    report: &EvalReport,
+    config: &SwaeConfig,
+    model: &vw_learn::Swae,
+    heldout: &CropDataset,
+    show: usize,
+    device: &Device,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let md = format!(
+        "# SWAE held-out reconstruction\n\n{} held-out crops of {} x {} cells ({} m cells), \
+         seed {}; heights relative to the ground under the vehicle.\n\n{}\n\
+         The crop-mean baseline predicts every cell as its crop's mean height; the zero \
+         baseline predicts the ground height under the vehicle.\n",
+        heldout.len(),
+        heldout.size(),
+        heldout.size(),
+        config.dataset.crop.cell_size,
+        heldout.seed(),
+        report.to_markdown()
+    );
+    std::fs::write(dir.join("eval.md"), md).context("writing eval.md")?;
+    std::fs::write(dir.join("eval.json"), serde_json::to_string_pretty(report)?)
+        .context("writing eval.json")?;
+    let recon = reconstruct(
+        model,
+        &config.model,
+        heldout.crops(),
+        heldout.size(),
+        device,
+    )?;
+    reconstructions_png(&dir.join("reconstructions.png"), heldout, &recon, show)
+}
+
+fn eval_cmd(a: &EvalArgs, assets: &Path) -> Result<()> {
+    let dir = a
+        .model
+        .clone()
+        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
+    let device = Device::default();
+    let ck = load_checkpoint(&dir, &device)
+        .with_context(|| format!("loading the checkpoint in {}", dir.display()))?;
+    let heldout = match &a.data {
+        Some(d) => CropDataset::load(dataset_paths(d).1)?,
+        None => {
+            eprintln!(
+                "re-sampling the held-out set of {}",
+                dir.join(CONFIG_FILE).display()
+            );
+            sample_sets(&ck.config, assets)?.1
+        }
+    };
+    if heldout.size() != ck.manifest.crop_size {
+        bail!(
+            "held-out crops are {0} x {0}, the encoder takes {1} x {1}",
+            heldout.size(),
+            ck.manifest.crop_size
+        );
+    }
+    let report = evaluate(&ck.model, &ck.config.model, &heldout, &device)?;
+    let out = a.out.clone().unwrap_or_else(|| dir.clone());
+    write_eval(
+        &out, &report, &ck.config, &ck.model, &heldout, a.show, &device,
+    )?;
+    print!("{}", report.to_markdown());
+    println!(
+        "wrote {}/eval.md, eval.json, reconstructions.png",
+        out.display()
+    );
+    Ok(())
+}
+
+fn bench(a: &BenchArgs, assets: &Path) -> Result<()> {
+    let dir = a
+        .model
+        .clone()
+        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.max(1))
+        .build()?;
+    pool.install(|| -> Result<()> {
+        let enc = FrozenEncoder::load(&dir)
+            .with_context(|| format!("loading the encoder in {}", dir.display()))?;
+        println!(
+            "SWAE encoder forward, {} crop -> latent {}, {} thread(s):",
+            enc.crop_size(),
+            enc.latent(),
+            a.threads.max(1)
+        );
+        println!("| batch | us per call | us per crop |\n|---|---|---|");
+        for &b in &a.batches {
+            if b == 0 {
+                continue;
+            }
+            // Deterministic bumpy crops (m).
+            let crops: Vec<f32> = (0..b * enc.crop_len())
+                .map(|i| 0.1 * ((i as f32) * 0.37).sin() * ((i as f32) * 0.011).cos())
+                .collect();
+            let mut out = vec![0.0f32; b * enc.latent()];
+            for _ in 0..3 {
+                enc.encode_batch_into(&crops, b, &mut out)?;
+            }
+            let t = Instant::now();
+            let mut calls = 0u64;
+            while t.elapsed().as_secs_f64() < a.seconds || calls < 5 {
+                enc.encode_batch_into(&crops, b, &mut out)?;
+                calls += 1;
+            }
+            let per_call = t.elapsed().as_secs_f64() * 1e6 / calls as f64;
+            println!("| {b} | {per_call:.1} | {:.1} |", per_call / b as f64);
+        }
+        Ok(())
+    })
+}
