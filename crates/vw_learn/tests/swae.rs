@@ -535,3 +535,9 @@ fn the_bundled_encoder_loads_and_encodes() {
     assert_eq!(z.len(), 16 * enc.latent());
     assert!(z.iter().all(|v| v.is_finite() && v.abs() < 20.0));
 }
+
+#[test]
+fn the_frozen_encoder_can_be_shared_across_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<FrozenEncoder>();
+}
