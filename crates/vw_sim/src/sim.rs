@@ -221,6 +221,7 @@ pub struct Simulator {
     world: PhysicsWorldDebug,
     terrain: Heightmap,
     terrain_template: Collider,
+    chassis_terrain_template: Option<Collider>,
     terrain_collider: Option<ColliderHandle>,
     model: VehicleModel,
     config: SimConfig,
@@ -251,11 +252,13 @@ impl Simulator {
         config.validate()?;
         model.validate()?;
         let terrain_template = config.terrain.build(terrain)?;
+        let chassis_terrain_template = config.terrain.build_chassis(terrain)?;
         let gravity = Vector::new(0.0, 0.0, -config.gravity);
         Ok(Self {
             world: PhysicsWorldDebug(PhysicsWorld::new()),
             terrain: terrain.clone(),
             terrain_template,
+            chassis_terrain_template,
             terrain_collider: None,
             speed_ctl: SpeedController::new(config.controller.speed),
             servo: SteeringServo::new(
@@ -340,6 +343,9 @@ impl Simulator {
         p.contact_recycling = self.config.contact_recycling;
         p.warmstart_joints = self.config.warmstart_joints;
         self.terrain_collider = Some(world.colliders.insert(self.terrain_template.clone()));
+        if let Some(c) = &self.chassis_terrain_template {
+            world.colliders.insert(c.clone());
+        }
         let chassis_pose = self.spawn_pose(pose);
         self.vehicle = Some(Vehicle::insert(&mut world, &self.model, chassis_pose));
         self.world = PhysicsWorldDebug(world);

@@ -53,7 +53,31 @@ pub struct TerrainColliderConfig {
     /// paper-scale maps have 1 cm cells; rocks are ~0.3 m, and collision cost grows with
     /// the number of cells under the wheels and chassis.
     pub cell_size: Option<f32>,
+    /// If set, the chassis box collides with a second, coarser copy of the terrain on a
+    /// grid this many metres apart (the wheels keep `cell_size`); default 0.04. Box vs
+    /// triangle tests under the 0.42 x 0.18 m chassis are half of all the physics time
+    /// on a 2 cm grid; belly contact with 0.3 m rocks does not need 2 cm detail.
+    pub chassis_cell_size: Option<f32>,
 }
+
+/// Membership of the terrain the wheels touch.
+const G_TERRAIN: Group = Group::GROUP_1;
+/// Membership of the wheels.
+const G_WHEELS: Group = Group::GROUP_2;
+/// Membership of the coarse terrain copy the chassis touches.
+const G_CHASSIS_TERRAIN: Group = Group::GROUP_3;
+/// Membership of the chassis.
+const G_CHASSIS: Group = Group::GROUP_4;
+
+/// Collision groups of the wheels: touch only the (fine) terrain, not each other.
+pub(crate) const WHEEL_GROUPS: InteractionGroups =
+    InteractionGroups::new(G_WHEELS, G_TERRAIN, InteractionTestMode::And);
+/// Collision groups of the chassis: touch whichever terrain accepts them.
+pub(crate) const CHASSIS_GROUPS: InteractionGroups = InteractionGroups::new(
+    G_CHASSIS,
+    G_TERRAIN.union(G_CHASSIS_TERRAIN),
+    InteractionTestMode::And,
+);
 
 impl Default for TerrainColliderConfig {
     fn default() -> Self {
@@ -62,6 +86,7 @@ impl Default for TerrainColliderConfig {
             friction: 1.0,
             restitution: 0.0,
             cell_size: Some(0.02),
+            chassis_cell_size: Some(0.04),
         }
     }
 }
@@ -83,7 +108,41 @@ impl TerrainColliderConfig {
                 reason: "must be in [0, 1]".into(),
             });
         }
-        let resampled = self.resample(map)?;
+        let filter = if self.chassis_cell_size.is_some() {
+            G_WHEELS
+        } else {
+            G_WHEELS.union(G_CHASSIS)
+        };
+        self.collider(
+            map,
+            self.cell_size,
+            "terrain.cell_size",
+            InteractionGroups::new(G_TERRAIN, filter, InteractionTestMode::And),
+        )
+    }
+
+    /// The coarse copy of the terrain the chassis collides with, if configured.
+    pub fn build_chassis(&self, map: &Heightmap) -> Result<Option<Collider>> {
+        let Some(cell) = self.chassis_cell_size else {
+            return Ok(None);
+        };
+        self.collider(
+            map,
+            Some(cell),
+            "terrain.chassis_cell_size",
+            InteractionGroups::new(G_CHASSIS_TERRAIN, G_CHASSIS, InteractionTestMode::And),
+        )
+        .map(Some)
+    }
+
+    fn collider(
+        &self,
+        map: &Heightmap,
+        cell: Option<f32>,
+        field: &str,
+        groups: InteractionGroups,
+    ) -> Result<Collider> {
+        let resampled = resample(map, cell, field)?;
         let map = resampled.as_ref().unwrap_or(map);
         let builder = match self.shape {
             TerrainShape::HeightField => heightfield(map),
@@ -92,34 +151,32 @@ impl TerrainColliderConfig {
         Ok(builder
             .friction(self.friction)
             .restitution(self.restitution)
-            .collision_groups(crate::vehicle::TERRAIN_GROUPS)
+            .collision_groups(groups)
             .build())
     }
 }
 
-impl TerrainColliderConfig {
-    /// The map resampled to `cell_size`, if that is coarser than the map's own grid.
-    fn resample(&self, map: &Heightmap) -> Result<Option<Heightmap>> {
-        let Some(cell) = self.cell_size else {
-            return Ok(None);
-        };
-        if !(cell.is_finite() && cell > 0.0) {
-            return Err(SimError::InvalidConfig {
-                field: "terrain.cell_size".into(),
-                value: f64::from(cell),
-                reason: "must be finite and > 0".into(),
-            });
-        }
-        let [dx, dy] = map.cell_size();
-        if cell <= dx.max(dy) * 1.01 {
-            return Ok(None);
-        }
-        let [ex, ey] = map.extent();
-        let n = |e: f32| ((e / cell).round() as usize).max(1) + 1;
-        Heightmap::from_fn(n(ex), n(ey), [ex, ey], |x, y| map.height_at_clamped(x, y))
-            .map(Some)
-            .map_err(|e| SimError::Terrain(e.to_string()))
+/// The map resampled to `cell`, if that is coarser than the map's own grid.
+fn resample(map: &Heightmap, cell: Option<f32>, field: &str) -> Result<Option<Heightmap>> {
+    let Some(cell) = cell else {
+        return Ok(None);
+    };
+    if !(cell.is_finite() && cell > 0.0) {
+        return Err(SimError::InvalidConfig {
+            field: field.into(),
+            value: f64::from(cell),
+            reason: "must be finite and > 0".into(),
+        });
     }
+    let [dx, dy] = map.cell_size();
+    if cell <= dx.max(dy) * 1.01 {
+        return Ok(None);
+    }
+    let [ex, ey] = map.extent();
+    let n = |e: f32| ((e / cell).round() as usize).max(1) + 1;
+    Heightmap::from_fn(n(ex), n(ey), [ex, ey], |x, y| map.height_at_clamped(x, y))
+        .map(Some)
+        .map_err(|e| SimError::Terrain(e.to_string()))
 }
 
 /// parry's 3D heightfield is y-up with rows along z and columns along x, centred on the

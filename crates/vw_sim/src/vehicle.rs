@@ -14,14 +14,8 @@ use std::f32::consts::FRAC_PI_2;
 use rapier3d::prelude::*;
 
 use crate::fault::BodyKinematics;
+use crate::terrain_collider::{CHASSIS_GROUPS, WHEEL_GROUPS};
 use crate::vehicle_model::{Corner, VehicleModel, WheelShape};
-
-/// Collision groups of the terrain: group 1, touches everything.
-pub(crate) const TERRAIN_GROUPS: InteractionGroups =
-    InteractionGroups::new(Group::GROUP_1, Group::ALL, InteractionTestMode::And);
-/// Collision groups of vehicle parts: group 2, touches only the terrain (not each other).
-pub(crate) const VEHICLE_GROUPS: InteractionGroups =
-    InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
 
 /// Handles of one vehicle's parts.
 #[derive(Debug, Clone)]
@@ -71,7 +65,7 @@ impl Vehicle {
         let chassis_collider = ColliderBuilder::cuboid(hx, hy, hz)
             .mass_properties(MassProperties::new(v3(c.com_offset), m, inertia))
             .friction(0.5)
-            .collision_groups(VEHICLE_GROUPS)
+            .collision_groups(CHASSIS_GROUPS)
             .build();
         world
             .colliders
@@ -119,7 +113,7 @@ impl Vehicle {
             let collider = shape
                 .mass(w.mass)
                 .friction(w.friction)
-                .collision_groups(VEHICLE_GROUPS)
+                .collision_groups(WHEEL_GROUPS)
                 .build();
             let wheel_collider =
                 world
