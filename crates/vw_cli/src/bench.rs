@@ -98,6 +98,7 @@ struct TradeoffRow {
     prediction_distance: f32,
     collider: String,
     collider_cell_m: Option<f32>,
+    chassis_collider_cell_m: Option<f32>,
     stage4_steps_per_s: f64,
     real_time_factor: f64,
     max_position_error_m: f32,
@@ -308,12 +309,17 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                     "prediction 0.02 (rapier default)",
                     cfg.with_prediction_distance(0.02),
                 ),
-                ("collider on the map's 1 cm grid", {
+                ("chassis on the wheels' grid", {
+                    let mut c = cfg;
+                    c.terrain.chassis_cell_size = None;
+                    c
+                }),
+                ("wheels on the map's 1 cm grid", {
                     let mut c = cfg;
                     c.terrain.cell_size = None;
                     c
                 }),
-                ("collider grid 3 cm", {
+                ("wheels on a 3 cm grid", {
                     let mut c = cfg;
                     c.terrain.cell_size = Some(0.03);
                     c
@@ -338,6 +344,7 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                     prediction_distance: c.prediction_distance,
                     collider: format!("{:?}", c.terrain.shape),
                     collider_cell_m: c.terrain.cell_size,
+                    chassis_collider_cell_m: c.terrain.chassis_cell_size,
                     stage4_steps_per_s: t.physics_steps_per_s,
                     real_time_factor: t.real_time_factor,
                     max_position_error_m: f.iter().map(|r| r.position_error_m).fold(0.0, f32::max),
@@ -407,9 +414,14 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
         );
         println!("|---|---|---|---|---|---|---|---|---|");
         for r in rows {
-            let cell = r
-                .collider_cell_m
-                .map_or_else(|| "map grid".to_string(), |c| format!("{} cm", c * 100.0));
+            let grid = |c: Option<f32>| {
+                c.map_or_else(|| "map".to_string(), |c| format!("{:.0} cm", c * 100.0))
+            };
+            let cell = format!(
+                "(wheels {}, chassis {})",
+                grid(r.collider_cell_m),
+                grid(r.chassis_collider_cell_m.or(r.collider_cell_m))
+            );
             println!(
                 "| {} | {} | {} | {} | {} {} | {:.0} | {:.0} | {:.4} | {:.2} |",
                 r.setting,
