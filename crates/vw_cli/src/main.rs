@@ -1,6 +1,7 @@
 //! `vw`: the Vertiwheel command line.
 
 mod bench;
+mod eval;
 mod sim;
 mod swae;
 mod terrain;
@@ -31,6 +32,8 @@ enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Evaluate approaches over the paper's stages and trials (Table I).
+    Eval(eval::EvalArgs),
     /// Pretrain, evaluate and benchmark the SWAE elevation encoder.
     #[command(subcommand)]
     Swae(swae::SwaeCommand),
@@ -43,6 +46,7 @@ fn main() -> anyhow::Result<()> {
         Command::Terrain(cmd) => terrain::run(cmd, &assets),
         Command::Sim(cmd) => sim::run(cmd, &assets),
         Command::Bench(cmd) => bench::run(cmd, &assets),
+        Command::Eval(args) => eval::run(&args, &assets),
         Command::Swae(cmd) => swae::run(cmd, &assets),
     }
 }

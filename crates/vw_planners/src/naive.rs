@@ -31,7 +31,8 @@ pub struct NaiveConfig {
     pub regions: usize,
     /// Weight of a region's height spread (dimensionless). Default 1.0.
     pub std_weight: f32,
-    /// Cost per radian between a region's direction and the goal's (m/rad). Default 0.05.
+    /// Cost per radian between a region's direction and the goal's (m/rad). Default 0.1
+    /// (0.05 and 0.2 did no better on the calibrated stages; see docs/results/).
     pub goal_weight: f32,
     /// Beyond this heading error (deg) the goal is behind: steer straight at it. Default 90.
     pub turn_around_deg: f32,
@@ -44,7 +45,7 @@ impl Default for NaiveConfig {
             steering_gain: 2.0,
             regions: 5,
             std_weight: 1.0,
-            goal_weight: 0.05,
+            goal_weight: 0.1,
             turn_around_deg: 90.0,
         }
     }

@@ -22,7 +22,7 @@ pub enum Overlay {
         points: Vec<(f32, f32)>,
         /// Line colour.
         rgb: [u8; 3],
-        /// Legend label.
+        /// Legend label; empty for none.
         label: String,
     },
     /// A circle marker (e.g. start or goal), radius in metres.
@@ -33,7 +33,7 @@ pub enum Overlay {
         radius: f32,
         /// Outline colour.
         rgb: [u8; 3],
-        /// Legend label.
+        /// Legend label; empty for none.
         label: String,
     },
 }
@@ -186,24 +186,20 @@ impl<'a> ReliefFigure<'a> {
             Cartesian2d<RangedCoordf32, RangedCoordf32>,
         >,
     ) -> Result<(), VizError> {
-        if self.overlays.is_empty() {
-            return Ok(());
-        }
         let px_per_m = chart.plotting_area().dim_in_pixel().0 as f32 / self.map.extent()[0];
+        let mut has_legend = false;
         for overlay in &self.overlays {
             match overlay {
                 Overlay::Path { points, rgb, label } => {
                     let color = RGBColor(rgb[0], rgb[1], rgb[2]);
-                    chart
-                        .draw_series(LineSeries::new(
-                            points.iter().copied(),
-                            color.stroke_width(2),
-                        ))
-                        .map_err(VizError::draw)?
-                        .label(label.as_str())
-                        .legend(move |(x, y)| {
+                    let line = LineSeries::new(points.iter().copied(), color.stroke_width(2));
+                    let series = chart.draw_series(line).map_err(VizError::draw)?;
+                    if !label.is_empty() {
+                        has_legend = true;
+                        series.label(label.as_str()).legend(move |(x, y)| {
                             PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
                         });
+                    }
                 }
                 Overlay::Circle {
                     at,
@@ -213,13 +209,21 @@ impl<'a> ReliefFigure<'a> {
                 } => {
                     let color = RGBColor(rgb[0], rgb[1], rgb[2]);
                     let r = ((radius * px_per_m).round() as i32).max(3);
-                    chart
-                        .draw_series(std::iter::once(Circle::new(*at, r, color.stroke_width(2))))
-                        .map_err(VizError::draw)?
-                        .label(label.as_str())
-                        .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.stroke_width(2)));
+                    let marker = Circle::new(*at, r, color.stroke_width(2));
+                    let series = chart
+                        .draw_series(std::iter::once(marker))
+                        .map_err(VizError::draw)?;
+                    if !label.is_empty() {
+                        has_legend = true;
+                        series.label(label.as_str()).legend(move |(x, y)| {
+                            Circle::new((x + 8, y), 5, color.stroke_width(2))
+                        });
+                    }
                 }
             }
+        }
+        if !has_legend {
+            return Ok(());
         }
         chart
             .configure_series_labels()

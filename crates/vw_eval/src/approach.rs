@@ -1,0 +1,40 @@
+//! The drivers under evaluation, and how to make a fresh one per trial.
+
+use vw_env::Policy;
+use vw_planners::{NaiveConfig, NaivePlanner, OptimisticConfig, OptimisticPlanner};
+
+/// Makes a fresh policy for each trial (trials run in parallel, each with its own).
+pub trait PolicyFactory: Sync {
+    /// Name in reports (`optimistic`, `naive`, `rl`).
+    fn name(&self) -> String;
+    /// A new policy.
+    fn make(&self) -> Box<dyn Policy>;
+}
+
+/// The paper's optimistic planner.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Optimistic(pub OptimisticConfig);
+
+impl PolicyFactory for Optimistic {
+    fn name(&self) -> String {
+        "optimistic".into()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(OptimisticPlanner::new(self.0))
+    }
+}
+
+/// The paper's naive elevation planner.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Naive(pub NaiveConfig);
+
+impl PolicyFactory for Naive {
+    fn name(&self) -> String {
+        "naive".into()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(NaivePlanner::new(self.0))
+    }
+}

@@ -1,0 +1,17 @@
+//! The paper's evaluation (section 4, Table I): for each stage, the same seeded trials
+//! for every approach; successes, traversal time, mean |roll| / |pitch|; reports in
+//! Markdown, CSV and JSON beside the paper's numbers; trajectory plots over the terrain.
+
+mod approach;
+mod error;
+mod evaluate;
+mod paper;
+mod report;
+mod trial;
+
+pub use approach::{Naive, Optimistic, PolicyFactory};
+pub use error::{EvalError, Result};
+pub use evaluate::{ApproachResult, EvalConfig, EvalReport, StageResult, evaluate};
+pub use paper::{PAPER_BEST_REWARD, PAPER_TABLE, PaperCell, paper_cell};
+pub use report::{ReportFiles, csv, markdown, write_report};
+pub use trial::{TrialResult, run_trial};

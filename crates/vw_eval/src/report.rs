@@ -1,0 +1,303 @@
+//! Writing the evaluation: Table I as Markdown, CSV and JSON, and trajectory plots.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use vw_terrain::Heightmap;
+use vw_viz::{Overlay, ReliefFigure};
+
+use crate::error::{Result, io_err};
+use crate::evaluate::{EvalReport, StageResult};
+use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
+
+/// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
+/// {"trials", "successes", "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}}]}`.
+/// Approaches are keyed in sorted order and nothing time-dependent is written, so the
+/// same seed gives the same file byte for byte.
+#[derive(Debug, Serialize)]
+struct JsonReport {
+    seed: u64,
+    trials: usize,
+    stages: Vec<JsonStage>,
+    paper_best_reward_rl: [f32; 4],
+}
+
+#[derive(Debug, Serialize)]
+struct JsonStage {
+    stage: usize,
+    w: Option<f32>,
+    results: BTreeMap<String, JsonCell>,
+}
+
+#[derive(Debug, Serialize)]
+struct JsonCell {
+    trials: usize,
+    successes: usize,
+    mean_time_s: Option<f32>,
+    mean_roll_deg: f32,
+    mean_pitch_deg: f32,
+    mean_return: f32,
+    faults: usize,
+    paper: Option<PaperCell>,
+}
+
+/// Files written by [`write_report`].
+#[derive(Debug, Clone)]
+pub struct ReportFiles {
+    /// `report.md`.
+    pub markdown: PathBuf,
+    /// `report.csv`.
+    pub csv: PathBuf,
+    /// `report.json`.
+    pub json: PathBuf,
+    /// `trials.json`.
+    pub trials: PathBuf,
+    /// Trajectory figures.
+    pub plots: Vec<PathBuf>,
+}
+
+/// Writes `report.md`, `report.csv`, `report.json`, `trials.json` and one trajectory
+/// figure per stage and approach under `dir/plots/`.
+pub fn write_report(
+    report: &EvalReport,
+    terrains: &[(usize, Heightmap)],
+    dir: &Path,
+) -> Result<ReportFiles> {
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir_all(&plots_dir).map_err(io_err(&plots_dir))?;
+    let files = ReportFiles {
+        markdown: dir.join("report.md"),
+        csv: dir.join("report.csv"),
+        json: dir.join("report.json"),
+        trials: dir.join("trials.json"),
+        plots: Vec::new(),
+    };
+    write(&files.markdown, &markdown(report))?;
+    write(&files.csv, &csv(report))?;
+    let summary = JsonReport {
+        seed: report.config.seed,
+        trials: report.config.trials,
+        stages: report
+            .config
+            .stages
+            .iter()
+            .map(|&stage| JsonStage {
+                stage,
+                w: report.config.env.curriculum.weight(stage).ok(),
+                results: report
+                    .approaches
+                    .iter()
+                    .filter_map(|a| {
+                        a.stages
+                            .iter()
+                            .find(|s| s.stage == stage)
+                            .map(|s| (a.name.clone(), json_cell(s)))
+                    })
+                    .collect(),
+            })
+            .collect(),
+        paper_best_reward_rl: PAPER_BEST_REWARD,
+    };
+    write(&files.json, &serde_json::to_string_pretty(&summary)?)?;
+    write(&files.trials, &serde_json::to_string(&report.approaches)?)?;
+    let mut plots = Vec::new();
+    for approach in &report.approaches {
+        for stage in &approach.stages {
+            if let Some((_, map)) = terrains.iter().find(|(s, _)| *s == stage.stage) {
+                let path = plots_dir.join(format!("stage{}_{}.png", stage.stage, approach.name));
+                trajectory_figure(map, &approach.name, stage).save_png(&path)?;
+                plots.push(path);
+            }
+        }
+    }
+    Ok(ReportFiles { plots, ..files })
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+fn json_cell(s: &StageResult) -> JsonCell {
+    JsonCell {
+        trials: s.trials,
+        successes: s.successes,
+        mean_time_s: s.mean_time_s,
+        mean_roll_deg: s.mean_abs_roll_deg,
+        mean_pitch_deg: s.mean_abs_pitch_deg,
+        mean_return: s.mean_return,
+        faults: s.faults,
+        paper: s.paper,
+    }
+}
+
+/// `"25/25, 5.75 s, 1.19/1.26"`, the paper's cell format.
+fn cell_text(successes: usize, trials: usize, time: Option<f32>, roll: f32, pitch: f32) -> String {
+    let t = time.map_or("-".to_string(), |t| format!("{t:.2} s"));
+    format!("{successes}/{trials}, {t}, {roll:.2}/{pitch:.2}")
+}
+
+/// Table I: successes, mean time of successes, mean |roll|/|pitch| in degrees.
+pub fn markdown(report: &EvalReport) -> String {
+    let stages: Vec<usize> = report.config.stages.clone();
+    let mut md = String::new();
+    let _ = writeln!(md, "# Evaluation: the paper's Table I\n");
+    let _ = writeln!(
+        md,
+        "{} trials per stage, seed {}, same start/goal set for every approach. Cells: successes, \
+         mean traversal time of the successful trials, mean |roll| / |pitch| (deg). Rows marked \
+         *paper* are the paper's own numbers.\n",
+        report.config.trials, report.config.seed
+    );
+    let _ = write!(md, "| approach |");
+    for s in &stages {
+        let _ = write!(md, " stage {s} |");
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in &stages {
+        let _ = write!(md, "---|");
+    }
+    md.push('\n');
+    for a in &report.approaches {
+        let _ = write!(md, "| {} |", a.name);
+        for s in &a.stages {
+            let _ = write!(
+                md,
+                " {} |",
+                cell_text(
+                    s.successes,
+                    s.trials,
+                    s.mean_time_s,
+                    s.mean_abs_roll_deg,
+                    s.mean_abs_pitch_deg
+                )
+            );
+        }
+        md.push('\n');
+        if stages.iter().any(|&s| paper_cell(&a.name, s).is_some()) {
+            let _ = write!(md, "| {} (*paper*) |", a.name);
+            for &s in &stages {
+                let text = paper_cell(&a.name, s).map_or("-".to_string(), |p| {
+                    cell_text(
+                        p.successes as usize,
+                        25,
+                        Some(p.mean_time_s),
+                        p.mean_abs_roll_deg,
+                        p.mean_abs_pitch_deg,
+                    )
+                });
+                let _ = write!(md, " {text} |");
+            }
+            md.push('\n');
+        }
+    }
+    let _ = write!(md, "| mean return |");
+    for &s in &stages {
+        let best = report
+            .approaches
+            .iter()
+            .filter_map(|a| {
+                a.stages
+                    .iter()
+                    .find(|r| r.stage == s)
+                    .map(|r| format!("{}: {:.1}", a.name, r.mean_return))
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        let _ = write!(md, " {best} |");
+    }
+    let _ = write!(md, "\n| best reward mean, RL (*paper*) |");
+    for &s in &stages {
+        let v = s
+            .checked_sub(1)
+            .and_then(|i| PAPER_BEST_REWARD.get(i))
+            .map_or("-".into(), |v| format!("{v:.1}"));
+        let _ = write!(md, " {v} |");
+    }
+    md.push('\n');
+    let faults: usize = report
+        .approaches
+        .iter()
+        .flat_map(|a| &a.stages)
+        .map(|s| s.faults)
+        .sum();
+    let _ = writeln!(
+        md,
+        "\nPhysics faults: {faults}. Trajectory plots: `plots/stage<k>_<approach>.png`."
+    );
+    md
+}
+
+/// One row per approach and stage, ours beside the paper's.
+pub fn csv(report: &EvalReport) -> String {
+    let mut out = String::from(
+        "approach,stage,successes,trials,mean_time_s,mean_abs_roll_deg,mean_abs_pitch_deg,mean_return,faults,\
+         paper_successes,paper_mean_time_s,paper_mean_abs_roll_deg,paper_mean_abs_pitch_deg\n",
+    );
+    for a in &report.approaches {
+        for s in &a.stages {
+            let t = s.mean_time_s.map_or(String::new(), |t| format!("{t:.3}"));
+            let p = s.paper.map_or(",,,".to_string(), |p| {
+                format!(
+                    "{},{:.2},{:.2},{:.2}",
+                    p.successes, p.mean_time_s, p.mean_abs_roll_deg, p.mean_abs_pitch_deg
+                )
+            });
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{t},{:.3},{:.3},{:.1},{},{p}",
+                a.name,
+                s.stage,
+                s.successes,
+                s.trials,
+                s.mean_abs_roll_deg,
+                s.mean_abs_pitch_deg,
+                s.mean_return,
+                s.faults
+            );
+        }
+    }
+    out
+}
+
+/// Every trial's path over the stage's terrain: green succeeded, red failed; white
+/// circles mark the goals (success radius), black dots the starts.
+fn trajectory_figure<'a>(
+    map: &'a Heightmap,
+    approach: &str,
+    stage: &StageResult,
+) -> ReliefFigure<'a> {
+    let title = format!(
+        "Stage {}: {} ({}/{} successes)",
+        stage.stage, approach, stage.successes, stage.trials
+    );
+    let mut fig = ReliefFigure::new(map).title(title);
+    for (i, t) in stage.trial_results.iter().enumerate() {
+        let rgb = if t.success {
+            [40, 220, 60]
+        } else {
+            [230, 40, 40]
+        };
+        let legend = |s: &str| if i == 0 { s.to_string() } else { String::new() };
+        fig = fig
+            .overlay(Overlay::Circle {
+                at: (t.task.goal[0], t.task.goal[1]),
+                radius: 0.3,
+                rgb: [255, 255, 255],
+                label: legend("goal (0.3 m)"),
+            })
+            .overlay(Overlay::Circle {
+                at: (t.task.start.x, t.task.start.y),
+                radius: 0.02,
+                rgb: [0, 0, 0],
+                label: legend("start"),
+            })
+            .overlay(Overlay::Path {
+                points: t.path.clone(),
+                rgb,
+                label: String::new(),
+            });
+    }
+    fig
+}

@@ -1,0 +1,68 @@
+//! One trial: one policy drives one seeded task to its end.
+
+use serde::Serialize;
+use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination};
+
+use crate::error::Result;
+
+/// How one trial went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Index of the trial within its stage.
+    pub index: usize,
+    /// Seed the env was reset with (the same for every approach).
+    pub seed: u64,
+    /// Start and goal.
+    pub task: Task,
+    /// Reached the goal.
+    pub success: bool,
+    /// How it ended: a termination reason, or `None` for the time limit.
+    pub termination: Option<Termination>,
+    /// Episode time at the end (s): the traversal time when successful.
+    pub time_s: f32,
+    /// Mean |roll| over the trial's control steps (deg).
+    pub mean_abs_roll_deg: f32,
+    /// Mean |pitch| over the trial's control steps (deg).
+    pub mean_abs_pitch_deg: f32,
+    /// Sum of rewards.
+    pub episode_return: f32,
+    /// Chassis `(x, y)` after the reset and after every control step.
+    pub path: Vec<(f32, f32)>,
+}
+
+/// Runs `policy` on `env` from `reset(seed)` until the episode terminates or truncates.
+pub fn run_trial(
+    env: &mut RockCrawlEnv,
+    policy: &mut dyn Policy,
+    index: usize,
+    seed: u64,
+) -> Result<TrialResult> {
+    let (mut obs, info) = env.reset(Some(seed), ResetOptions::default())?;
+    policy.reset();
+    let mut path = vec![(info.position[0], info.position[1])];
+    let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    loop {
+        let action = policy.act(&obs);
+        let step = env.step(action)?;
+        steps += 1;
+        roll_sum += f64::from(step.info.roll.abs().to_degrees());
+        pitch_sum += f64::from(step.info.pitch.abs().to_degrees());
+        ret += f64::from(step.reward);
+        path.push((step.info.position[0], step.info.position[1]));
+        if step.terminated || step.truncated {
+            return Ok(TrialResult {
+                index,
+                seed,
+                task: info.task,
+                success: step.info.success,
+                termination: step.info.termination,
+                time_s: step.info.time,
+                mean_abs_roll_deg: (roll_sum / steps as f64) as f32,
+                mean_abs_pitch_deg: (pitch_sum / steps as f64) as f32,
+                episode_return: ret as f32,
+                path,
+            });
+        }
+        obs = step.obs;
+    }
+}

@@ -1,0 +1,106 @@
+//! The evaluation harness end to end, on small seeded trial sets.
+#![allow(clippy::unwrap_used)] // test helpers
+
+use vw_env::EnvConfig;
+use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory, evaluate, write_report};
+use vw_terrain::{Curriculum, asset_dir};
+
+/// Stage 1 of a one-stage curriculum with weight 0: the flat map `I_0`.
+fn flat_config(trials: usize) -> EvalConfig {
+    let env = EnvConfig {
+        curriculum: Curriculum { weights: vec![0.0] },
+        ..EnvConfig::default()
+    };
+    EvalConfig {
+        stages: vec![1],
+        trials,
+        seed: 7,
+        env,
+    }
+}
+
+#[test]
+fn both_baselines_reach_every_goal_on_flat_terrain() {
+    let (opt, naive) = (Optimistic::default(), Naive::default());
+    let approaches: [&dyn PolicyFactory; 2] = [&opt, &naive];
+    let (report, _) = evaluate(&flat_config(6), &approaches, &asset_dir(), &|| {}).unwrap();
+    for a in &report.approaches {
+        let s = &a.stages[0];
+        assert_eq!(
+            s.successes,
+            6,
+            "{}: {:?}",
+            a.name,
+            s.trial_results
+                .iter()
+                .map(|t| &t.termination)
+                .collect::<Vec<_>>()
+        );
+        assert!(
+            s.mean_abs_roll_deg < 1.0 && s.mean_abs_pitch_deg < 1.0,
+            "flat ground: {} {}",
+            s.mean_abs_roll_deg,
+            s.mean_abs_pitch_deg
+        );
+        // 2-3 m at 0.63 m/s, minus the 0.3 m success radius.
+        let t = s.mean_time_s.unwrap();
+        assert!((2.5..5.0).contains(&t), "{t}");
+    }
+    // The same start/goal set for every approach.
+    let tasks = |i: usize| {
+        report.approaches[i].stages[0]
+            .trial_results
+            .iter()
+            .map(|t| t.task)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(tasks(0), tasks(1));
+}
+
+#[test]
+fn reports_are_byte_identical_for_the_same_seed_and_have_the_documented_shape() {
+    let opt = Optimistic::default();
+    let approaches: [&dyn PolicyFactory; 1] = [&opt];
+    let cfg = EvalConfig {
+        stages: vec![1, 2],
+        trials: 3,
+        seed: 11,
+        env: EnvConfig::default(),
+    };
+    let write = || {
+        let (report, terrains) = evaluate(&cfg, &approaches, &asset_dir(), &|| {}).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let files = write_report(&report, &terrains, dir.path()).unwrap();
+        assert_eq!(files.plots.len(), 2);
+        (
+            std::fs::read(&files.json).unwrap(),
+            std::fs::read(&files.markdown).unwrap(),
+            std::fs::read(&files.csv).unwrap(),
+        )
+    };
+    let first = write();
+    assert_eq!(first, write());
+    let json: serde_json::Value = serde_json::from_slice(&first.0).unwrap();
+    let stage = &json["stages"][1];
+    assert_eq!(stage["stage"], 2);
+    assert_eq!(stage["w"], 0.5);
+    let cell = &stage["results"]["optimistic"];
+    for key in [
+        "trials",
+        "successes",
+        "mean_time_s",
+        "mean_roll_deg",
+        "mean_pitch_deg",
+    ] {
+        assert!(
+            !cell[key].is_null() || key == "mean_time_s",
+            "missing {key}"
+        );
+    }
+    assert_eq!(cell["trials"], 3);
+    let md = String::from_utf8(first.1).unwrap();
+    assert!(
+        md.contains("optimistic (*paper*)") && md.contains("25/25, 4.65 s, 1.36/1.50"),
+        "{md}"
+    );
+}
