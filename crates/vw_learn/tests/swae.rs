@@ -41,15 +41,20 @@ fn tiny_config() -> SwaeConfig {
 
 /// Synthetic crops: a tilted plane plus one Gaussian bump per crop (metres).
 fn synthetic(n: usize, seed: u64) -> CropDataset {
+    synthetic_sized(n, seed, SIZE)
+}
+
+fn synthetic_sized(n: usize, seed: u64, size: usize) -> CropDataset {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut crops = Vec::with_capacity(n * SIZE * SIZE);
+    let mut crops = Vec::with_capacity(n * size * size);
     let mut ids = Vec::with_capacity(n);
     for i in 0..n {
         let (gx, gy) = (rng.random::<f32>() - 0.5, rng.random::<f32>() - 0.5);
-        let (bx, by) = (rng.random::<f32>() * 16.0, rng.random::<f32>() * 16.0);
+        let s = size as f32;
+        let (bx, by) = (rng.random::<f32>() * s, rng.random::<f32>() * s);
         let amp = rng.random::<f32>() * 0.2;
-        for r in 0..SIZE {
-            for c in 0..SIZE {
+        for r in 0..size {
+            for c in 0..size {
                 let (x, y) = (c as f32, r as f32);
                 let d2 = (x - bx).powi(2) + (y - by).powi(2);
                 crops.push(0.005 * (gx * x + gy * y) + amp * (-d2 / 8.0).exp());
@@ -57,7 +62,7 @@ fn synthetic(n: usize, seed: u64) -> CropDataset {
         }
         ids.push((i % 2) as u8);
     }
-    CropDataset::new(SIZE, seed, crops, ids, vec!["a".into(), "b".into()]).unwrap()
+    CropDataset::new(size, seed, crops, ids, vec!["a".into(), "b".into()]).unwrap()
 }
 
 fn device() -> Device {
@@ -540,4 +545,19 @@ fn the_bundled_encoder_loads_and_encodes() {
 fn the_frozen_encoder_can_be_shared_across_threads() {
     fn send_sync<T: Send + Sync>() {}
     send_sync::<FrozenEncoder>();
+}
+
+#[test]
+fn the_default_network_trains_deterministically_on_full_size_crops() {
+    // Default 64 x 64 network, large enough for the backend's multi-threaded kernels.
+    let mut config = SwaeConfig::default();
+    config.train.epochs = 1;
+    config.train.batch_size = 32;
+    let set = synthetic_sized(96, 2, 64);
+    let run = || {
+        let t = train(&config, &set, None, &device(), |_| {}).unwrap();
+        flat_parameters(&t.model).unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert!(a == b, "same seed, different weights at full size");
 }
