@@ -14,8 +14,9 @@ use vw_viz::{Overlay, ReliefFigure};
 
 #[derive(Debug, Subcommand)]
 pub enum SimCommand {
-    /// Drive a command script on a terrain; write the trajectory (CSV, JSON summary) and a
-    /// PNG of it over the terrain.
+    /// Drive a command script on a terrain (until it ends, the vehicle leaves the map or
+    /// the physics faults); write the trajectory (CSV, JSON summary) and a PNG of it over
+    /// the terrain.
     Drive(DriveArgs),
     /// Print a vehicle model with its derived quantities (mass, CG height, tip angle).
     Model(ModelArgs),
@@ -178,6 +179,10 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
             Ok(s) => {
                 commands.push(cmd);
                 states.push(s);
+                // Off the course the vehicle only falls: end the drive there.
+                if !s.on_map {
+                    break;
+                }
             }
             Err(SimError::Fault(f)) => {
                 fault = Some(f.to_string());
