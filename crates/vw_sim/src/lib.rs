@@ -1,7 +1,8 @@
 //! Vertiwheel's vehicle simulator: the V4W rock crawler on heightmap terrain, on rapier3d.
 //!
 //! - [`VehicleModel`]: the vehicle as data (TOML, validated; the V4W is bundled).
-//! - [`TerrainColliderConfig`]: the terrain as a rapier heightfield or triangle mesh.
+//! - [`TerrainColliderConfig`]: the terrain as a rapier triangle mesh (or heightfield),
+//!   resampled to 2 cm for the wheels and 4 cm for the chassis box.
 //! - [`Simulator`]: spawn on the terrain (settled, tilted to the slope), step with
 //!   [`DriveCommand`]s at the control rate, read [`VehicleState`].
 //! - Low-level control (PID speed, rate-limited steering servo) in [`controller`].
