@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use vw_learn::checkpoint::{CONFIG_FILE, load_checkpoint};
-use vw_learn::dataset::dataset_paths;
+use vw_learn::dataset::{build_sources, dataset_paths, fingerprint};
 use vw_learn::eval::reconstruct;
 use vw_learn::{
     CropDataset, Device, EpochRecord, EvalReport, FrozenEncoder, SwaeConfig, TrainingSummary,
@@ -181,6 +181,17 @@ fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
                         config.dataset.crop.size
                     );
                 }
+                let (sources, _) = build_sources(&config.dataset, assets)?;
+                let now = fingerprint(&sources);
+                if t.terrain_fingerprint() != now || h.terrain_fingerprint() != now {
+                    bail!(
+                        "the crop sets in {} were sampled from other terrain (fingerprint \
+                         {:016x}, the current stages and scans give {now:016x}); delete them \
+                         or use another --data directory",
+                        dir.display(),
+                        t.terrain_fingerprint()
+                    );
+                }
                 eprintln!(
                     "loaded {} + {} crops from {}",
                     t.len(),
@@ -233,6 +244,7 @@ fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
         heldout_rmse_m: last.heldout_rmse_m,
         wall_s: trained.wall_s,
         vw_learn_version: env!("CARGO_PKG_VERSION").into(),
+        terrain_fingerprint: format!("{:016x}", train_set.terrain_fingerprint()),
     };
     save_checkpoint(&a.out, &config, &trained.model, &trained.norm, summary)?;
     write_log(&a.out, &trained.log)?;

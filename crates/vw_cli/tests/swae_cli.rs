@@ -116,6 +116,23 @@ fn dataset_train_eval_and_bench_run_end_to_end() {
     assert!(!out.status.success());
     assert!(text(&out).contains("do not match"), "{}", text(&out));
 
+    // Crops sampled from other terrain (here: without the scans) are refused too.
+    let noscan = config.replace("tiny.toml", "noscan.toml");
+    std::fs::write(
+        &noscan,
+        cfg.replace("include_scans = true", "include_scans = false"),
+    )
+    .expect("write");
+    let data2 = dir.path().join("data2");
+    let data2_s = data2.to_str().expect("utf8");
+    let out = vw(&["swae", "dataset", "--config", &noscan, "--out", data2_s]);
+    assert!(out.status.success(), "{}", text(&out));
+    let out = vw(&[
+        "swae", "train", "--config", &config, "--data", data2_s, "--out", model_s, "--quiet",
+    ]);
+    assert!(!out.status.success());
+    assert!(text(&out).contains("other terrain"), "{}", text(&out));
+
     // A corrupted checkpoint is a clear error.
     let w = model.join("weights.bpk");
     let mut bytes = std::fs::read(&w).expect("weights");

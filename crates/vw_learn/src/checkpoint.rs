@@ -52,6 +52,9 @@ pub struct TrainingSummary {
     pub wall_s: f64,
     /// Crate version that trained it.
     pub vw_learn_version: String,
+    /// Fingerprint of the terrains the training crops came from (hex; see
+    /// [`crate::dataset::fingerprint`]).
+    pub terrain_fingerprint: String,
 }
 
 /// The `encoder.toml` manifest.

@@ -6,11 +6,12 @@
 //! | bytes | content |
 //! |---|---|
 //! | 8 | magic `VWCROPS\0` |
-//! | 4 | format version (u32, 1) |
+//! | 4 | format version (u32, 2) |
 //! | 4 | crop side `size` (u32) |
 //! | 8 | crop count `n` (u64) |
 //! | 4 | quantum (f32, metres per unit; 1e-4) |
 //! | 8 | seed the crops were drawn with (u64) |
+//! | 8 | terrain fingerprint (u64, FNV-1a of the source maps; see [`fingerprint`]) |
 //! | 4 | number of sources `k` (u32) |
 //! | k x (2 + len) | source names (u16 length + UTF-8) |
 //! | n x size² x 2 | heights (i16, in quanta), crop after crop, row-major |
@@ -31,7 +32,7 @@ use crate::error::{LearnError, Result};
 use crate::fnv1a64;
 
 const MAGIC: &[u8; 8] = b"VWCROPS\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 const QUANTUM: f32 = 1e-4;
 /// ChaCha8 stream of the training crops' poses.
 pub const TRAIN_STREAM: u64 = 1;
@@ -43,6 +44,7 @@ pub const HELDOUT_STREAM: u64 = 2;
 pub struct CropDataset {
     size: usize,
     seed: u64,
+    terrain: u64,
     crops: Vec<f32>,
     sources: Vec<u8>,
     source_names: Vec<String>,
@@ -55,6 +57,21 @@ pub struct CropSource {
     pub name: String,
     /// The map.
     pub map: Heightmap,
+}
+
+/// FNV-1a 64 of the sources' names, grids and heights: crops sampled from other terrain
+/// (a re-calibrated preset, a new scan) have another fingerprint.
+pub fn fingerprint(sources: &[CropSource]) -> u64 {
+    let mut bytes = Vec::new();
+    for s in sources {
+        bytes.extend_from_slice(s.name.as_bytes());
+        bytes.extend_from_slice(&(s.map.nx() as u64).to_le_bytes());
+        bytes.extend_from_slice(&(s.map.ny() as u64).to_le_bytes());
+        for v in s.map.extent().iter().chain(s.map.heights()) {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+    }
+    fnv1a64(&bytes)
 }
 
 /// Builds the terrains a data set config names: the listed curriculum stages and,
@@ -140,7 +157,9 @@ impl CropDataset {
             ids.push(id as u8);
         }
         let names = sources.iter().map(|s| s.name.clone()).collect();
-        Self::new(config.crop.size, seed, crops, ids, names)
+        let mut set = Self::new(config.crop.size, seed, crops, ids, names)?;
+        set.terrain = fingerprint(sources);
+        Ok(set)
     }
 
     /// Builds a data set from raw parts, checking shapes and values.
@@ -174,10 +193,16 @@ impl CropDataset {
         Ok(Self {
             size,
             seed,
+            terrain: 0,
             crops,
             sources,
             source_names,
         })
+    }
+
+    /// Fingerprint of the terrains the crops were sampled from (0 if built from raw parts).
+    pub fn terrain_fingerprint(&self) -> u64 {
+        self.terrain
     }
 
     /// Crop side in cells.
@@ -232,6 +257,7 @@ impl CropDataset {
         Self {
             size: self.size,
             seed: self.seed,
+            terrain: self.terrain,
             crops: self.crops[..n * self.crop_len()].to_vec(),
             sources: self.sources[..n].to_vec(),
             source_names: self.source_names.clone(),
@@ -253,6 +279,7 @@ impl CropDataset {
         out.extend_from_slice(&(self.len() as u64).to_le_bytes());
         out.extend_from_slice(&QUANTUM.to_le_bytes());
         out.extend_from_slice(&self.seed.to_le_bytes());
+        out.extend_from_slice(&self.terrain.to_le_bytes());
         out.extend_from_slice(&(self.source_names.len() as u32).to_le_bytes());
         for name in &self.source_names {
             let bytes = name.as_bytes();
@@ -279,7 +306,7 @@ impl CropDataset {
         if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
             return Err(bad("not a crop data set (bad magic)".into()));
         }
-        if bytes.len() < 8 + 4 + 4 + 8 + 4 + 8 + 4 + 8 {
+        if bytes.len() < 8 + 4 + 4 + 8 + 4 + 8 + 8 + 4 + 8 {
             return Err(bad(format!("truncated: only {} bytes", bytes.len())));
         }
         let (body, tail) = bytes.split_at(bytes.len() - 8);
@@ -297,6 +324,7 @@ impl CropDataset {
         let count = r.u64().map_err(&bad)?;
         let quantum = f32::from_bits(r.u32().map_err(&bad)?);
         let seed = r.u64().map_err(&bad)?;
+        let terrain = r.u64().map_err(&bad)?;
         let n_sources = r.u32().map_err(&bad)? as usize;
         if !(2..=1024).contains(&size) {
             return Err(bad(format!("crop side {size} out of range")));
@@ -342,7 +370,10 @@ impl CropDataset {
             .map(|b| f32::from(i16::from_le_bytes([b[0], b[1]])) * quantum)
             .collect();
         let sources = r.take(count).map_err(&bad)?.to_vec();
-        Self::new(size, seed, crops, sources, names).map_err(|e| bad(e.to_string()))
+        let mut set =
+            Self::new(size, seed, crops, sources, names).map_err(|e| bad(e.to_string()))?;
+        set.terrain = terrain;
+        Ok(set)
     }
 
     /// Writes the data set to `path` (atomically: a temporary file, then a rename).

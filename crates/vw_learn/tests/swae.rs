@@ -500,6 +500,16 @@ fn terrain_crops_come_from_every_stage_and_the_scans_deterministically() {
     let c = CropDataset::sample(&config, &sources, n_stages, 400, 11, 2).unwrap();
     assert_eq!(a, b);
     assert_ne!(a.crops(), c.crops());
+    let fp = vw_learn::dataset::fingerprint(&sources);
+    assert_ne!(fp, 0);
+    assert_eq!(a.terrain_fingerprint(), fp);
+    assert_eq!(
+        vw_learn::dataset::fingerprint(&sources[..4]),
+        vw_learn::dataset::fingerprint(&sources[..4])
+    );
+    assert_ne!(vw_learn::dataset::fingerprint(&sources[..4]), fp);
+    let back = CropDataset::from_bytes(&a.to_bytes().unwrap(), Path::new("mem")).unwrap();
+    assert_eq!(back.terrain_fingerprint(), fp);
     let scans = a.sources().iter().filter(|&&s| usize::from(s) >= 4).count();
     assert!(
         (40..130).contains(&scans),
