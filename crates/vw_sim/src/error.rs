@@ -68,6 +68,9 @@ pub enum SimError {
         /// Why.
         reason: String,
     },
+    /// The simulator was stepped or queried before [`crate::Simulator::spawn`].
+    #[error("no vehicle yet: call Simulator::spawn first")]
+    NotSpawned,
     /// A command script could not be parsed.
     #[error("command script {origin}, line {line}: {message}")]
     Script {

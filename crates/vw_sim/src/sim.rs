@@ -429,12 +429,7 @@ impl Simulator {
     }
 
     fn vehicle(&self) -> Result<&Vehicle> {
-        self.vehicle.as_ref().ok_or_else(|| SimError::InvalidSpawn {
-            x: f32::NAN,
-            y: f32::NAN,
-            yaw: f32::NAN,
-            reason: "no vehicle yet: call spawn() first".into(),
-        })
+        self.vehicle.as_ref().ok_or(SimError::NotSpawned)
     }
 
     /// Sets the command held from now on (validated; clipped to the model's limits).
@@ -474,12 +469,7 @@ impl Simulator {
             ..
         } = self;
         let Some(vehicle) = vehicle.as_mut() else {
-            return Err(SimError::InvalidSpawn {
-                x: f32::NAN,
-                y: f32::NAN,
-                yaw: f32::NAN,
-                reason: "no vehicle yet: call spawn() first".into(),
-            });
+            return Err(SimError::NotSpawned);
         };
         let world = &mut world.0;
         let measured = world.bodies.get(vehicle.chassis).map_or(0.0, |b| {

@@ -108,9 +108,10 @@ fn bad_config_and_spawn_are_rejected() {
     assert!(Simulator::new(&map, m.clone(), cfg).is_err());
     let mut sim = Simulator::new(&map, m, SimConfig::default()).unwrap();
     assert!(
-        sim.step(DriveCommand::stop()).is_err(),
+        matches!(sim.step(DriveCommand::stop()), Err(SimError::NotSpawned)),
         "stepping before spawn"
     );
+    assert!(matches!(sim.state(), Err(SimError::NotSpawned)));
     let err = sim
         .spawn(Pose2::new(5.0, 0.0, 0.0))
         .unwrap_err()
