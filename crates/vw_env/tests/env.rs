@@ -159,3 +159,76 @@ fn vector_env_autoresets_and_is_reproducible() {
         Err(EnvError::ActionCount { .. })
     ));
 }
+
+#[test]
+fn driving_off_the_map_terminates_with_the_failure_penalty() {
+    let flat = vw_terrain::Heightmap::flat(62, 27, [3.1, 1.3], 0.0).unwrap();
+    let mut e = RockCrawlEnv::with_terrain(EnvConfig::default(), &flat).unwrap();
+    // Start 0.25 m from the +x edge facing it; the goal is behind.
+    let task = Task {
+        start: Pose2::new(1.3, 0.0, 0.0),
+        goal: [-1.0, 0.0],
+    };
+    e.reset(Some(0), ResetOptions { task: Some(task) }).unwrap();
+    for _ in 0..50 {
+        let s = e.step([1.0, 0.0]).unwrap();
+        if s.terminated {
+            assert_eq!(s.info.termination, Some(Termination::OffMap));
+            assert_eq!(s.info.terms.failure, -600.0);
+            assert!(!s.truncated);
+            return;
+        }
+    }
+    panic!("never left the map");
+}
+
+#[test]
+fn a_side_slope_beyond_the_tip_over_angle_rolls_the_vehicle() {
+    // 55 degrees across the vehicle: well past its static tip-over angle.
+    let slope = 55f32.to_radians().tan();
+    let hill =
+        vw_terrain::Heightmap::from_fn(121, 121, [3.0, 3.0], |_, y| slope * y + 3.0).unwrap();
+    let cfg = EnvConfig {
+        crop: vw_terrain::CropConfig::default(),
+        ..EnvConfig::default()
+    };
+    let mut e = RockCrawlEnv::with_terrain(cfg, &hill).unwrap();
+    let task = Task {
+        start: Pose2::new(0.0, 0.0, 0.0),
+        goal: [1.0, 0.0],
+    };
+    e.reset(Some(0), ResetOptions { task: Some(task) }).unwrap();
+    for _ in 0..100 {
+        let s = e.step([0.0, 0.0]).unwrap();
+        if s.terminated {
+            assert_eq!(s.info.termination, Some(Termination::RolledOver));
+            assert_eq!(s.info.terms.failure, -600.0);
+            return;
+        }
+    }
+    panic!("stood on a 55-degree side slope for 10 s");
+}
+
+#[test]
+fn a_missing_terrain_file_is_a_clear_error() {
+    let cfg = EnvConfig {
+        terrain: TerrainChoice::PresetFile {
+            path: "/no/such/preset.toml".into(),
+        },
+        ..EnvConfig::default()
+    };
+    let err = RockCrawlEnv::new(cfg, &asset_dir()).unwrap_err();
+    assert!(err.to_string().contains("/no/such/preset.toml"), "{err}");
+    let missing_scan = "name = \"x\"\n[source]\nkind = \"scan\"\npath = \"/no/such/scan.bmp\"\n";
+    let dir = std::env::temp_dir().join(format!("vw_env_missing_scan_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let preset = dir.join("p.toml");
+    std::fs::write(&preset, missing_scan).unwrap();
+    let cfg = EnvConfig {
+        terrain: TerrainChoice::PresetFile { path: preset },
+        ..EnvConfig::default()
+    };
+    let err = RockCrawlEnv::new(cfg, &asset_dir()).unwrap_err();
+    assert!(err.to_string().contains("/no/such/scan.bmp"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
