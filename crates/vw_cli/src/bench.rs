@@ -19,6 +19,9 @@ pub enum BenchCommand {
     /// (one core), N vehicles on 1 vs 2 cores, and optionally the fidelity check and the
     /// speed/fidelity trade-off table.
     Sim(SimBenchArgs),
+    /// RockCrawl-v0: env control steps/s (physics, control, crop, reward) for one env and
+    /// for the vector env on all cores.
+    Env(crate::bench_env::EnvBenchArgs),
 }
 
 #[derive(Debug, Args)]
@@ -49,6 +52,7 @@ pub struct SimBenchArgs {
 pub fn run(cmd: BenchCommand, assets: &Path) -> Result<()> {
     match cmd {
         BenchCommand::Sim(a) => bench_sim(&a, assets),
+        BenchCommand::Env(a) => crate::bench_env::run(&a, assets),
     }
 }
 
@@ -67,7 +71,7 @@ struct Timing {
 }
 
 /// CPU time consumed by the calling thread (s), from `/proc/thread-self/schedstat`.
-fn thread_cpu_s() -> Option<f64> {
+pub(crate) fn thread_cpu_s() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
@@ -97,6 +101,7 @@ struct TradeoffRow {
     solver_iterations: usize,
     prediction_distance: f32,
     collider: String,
+    wheel: String,
     collider_cell_m: Option<f32>,
     chassis_collider_cell_m: Option<f32>,
     stage4_steps_per_s: f64,
@@ -333,11 +338,28 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                     c
                 }),
             ];
-            for (name, c) in variants {
+            let mut cylinder = model.clone();
+            cylinder.wheel.shape = vw_sim::WheelShape::Cylinder;
+            let cylinder_ref = scenarios
+                .iter()
+                .map(|s| Ok(*s.run(&cylinder, &refc)?.end()))
+                .collect::<Result<Vec<_>>>()?;
+            let variants = variants
+                .into_iter()
+                .map(|(n, c)| (n, c, &model, &reference, "ball"))
+                .chain([(
+                    "cylinder wheels (vs a cylinder reference)",
+                    cfg,
+                    &cylinder,
+                    &cylinder_ref,
+                    "cylinder",
+                )]);
+            for (name, c, m, r, wheel) in variants {
                 log(&format!("trade-off: {name} ..."));
-                let t = time_drive(&stage4, &model, &c, a.seconds, a.repeats, "stage4")?;
-                let f = fidelity(&model, &c, &scenarios, &reference)?;
+                let t = time_drive(&stage4, m, &c, a.seconds, a.repeats, "stage4")?;
+                let f = fidelity(m, &c, &scenarios, r)?;
                 rows.push(TradeoffRow {
+                    wheel: wheel.to_string(),
                     setting: name.to_string(),
                     physics_dt: c.physics_dt,
                     solver_iterations: c.solver_iterations,
@@ -418,9 +440,10 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
                 c.map_or_else(|| "map".to_string(), |c| format!("{:.0} cm", c * 100.0))
             };
             let cell = format!(
-                "(wheels {}, chassis {})",
+                "(wheels {}, chassis {}), {} wheels",
                 grid(r.collider_cell_m),
-                grid(r.chassis_collider_cell_m.or(r.collider_cell_m))
+                grid(r.chassis_collider_cell_m.or(r.collider_cell_m)),
+                r.wheel
             );
             println!(
                 "| {} | {} | {} | {} | {} {} | {:.0} | {:.0} | {:.4} | {:.2} |",
