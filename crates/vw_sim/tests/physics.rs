@@ -279,3 +279,18 @@ fn random_driving_on_the_stage4_course_never_panics() {
         }
     }
 }
+
+#[test]
+fn simulators_on_other_threads_give_the_same_bits() {
+    let sc = Scenario::rounded_rock(0.05).unwrap();
+    let serial = sc.run(&model(), &SimConfig::default()).unwrap();
+    let ends: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| *sc.run(&model(), &SimConfig::default()).unwrap().end()))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for e in ends {
+        assert_eq!(e.bit_pattern(), serial.end().bit_pattern());
+    }
+}
