@@ -1,6 +1,7 @@
 //! `vw`: the Vertiwheel command line.
 
 mod bench;
+mod bench_env;
 mod eval;
 mod sim;
 mod swae;

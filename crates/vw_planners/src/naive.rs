@@ -29,7 +29,8 @@ pub struct NaiveConfig {
     pub steering_gain: f32,
     /// Number of front regions. Default 5 (the paper).
     pub regions: usize,
-    /// Weight of a region's height spread (dimensionless). Default 1.0.
+    /// Weight of a region's height spread (dimensionless). Default 2.0 (calibrated with
+    /// the stage presets: 1.0 and 3.0 both did worse on stages 3 and 4).
     pub std_weight: f32,
     /// Cost per radian between a region's direction and the goal's (m/rad). Default 0.1
     /// (0.05 and 0.2 did no better on the calibrated stages; see docs/results/).
@@ -44,7 +45,7 @@ impl Default for NaiveConfig {
             cruise_speed: 0.3,
             steering_gain: 2.0,
             regions: 5,
-            std_weight: 1.0,
+            std_weight: 2.0,
             goal_weight: 0.1,
             turn_around_deg: 90.0,
         }
