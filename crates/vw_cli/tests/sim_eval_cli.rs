@@ -1,0 +1,129 @@
+//! `vw sim drive`, `vw eval` and the `--json` benchmarks, run as a user would.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // test helpers: a failure to spawn is a test failure
+
+use std::process::{Command, Output};
+
+fn vw(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vw"))
+        .args(args)
+        .output()
+        .expect("vw runs")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn sim_drive_writes_trajectory_plot_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    ok(&vw(&[
+        "sim",
+        "drive",
+        "--terrain",
+        "stage1",
+        "--commands",
+        "straight",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    for f in ["trajectory.csv", "trajectory.png", "summary.json"] {
+        assert!(
+            out.join(f)
+                .metadata()
+                .map(|m| m.len() > 50)
+                .unwrap_or(false),
+            "{f} missing"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(csv.lines().count() > 10, "a trajectory, not just a header");
+}
+
+#[test]
+fn eval_writes_the_table_and_rejects_unknown_approaches() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    let text = ok(&vw(&[
+        "eval",
+        "--approach",
+        "optimistic,naive",
+        "--trials",
+        "2",
+        "--stages",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(
+        text.contains("| optimistic |") && text.contains("naive (*paper*)"),
+        "{text}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["stages"][0]["results"]["naive"]["trials"], 2);
+    assert!(out.join("plots/stage1_optimistic.png").exists());
+    let bad = vw(&[
+        "eval",
+        "--approach",
+        "teleport",
+        "--trials",
+        "1",
+        "--stages",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown approach `teleport`"));
+    let bad = vw(&[
+        "eval",
+        "--stages",
+        "7",
+        "--trials",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("stage"));
+}
+
+#[test]
+fn benchmarks_print_one_json_object_with_the_documented_keys() {
+    let env: serde_json::Value = serde_json::from_str(&ok(&vw(&[
+        "bench",
+        "env",
+        "--json",
+        "--steps",
+        "10",
+        "--repeats",
+        "1",
+        "--envs",
+        "2",
+    ])))
+    .unwrap();
+    for key in ["env_steps_per_s_1env", "env_steps_per_s_vector"] {
+        assert!(env[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    let sim: serde_json::Value = serde_json::from_str(&ok(&vw(&[
+        "bench",
+        "sim",
+        "--json",
+        "--seconds",
+        "0.2",
+        "--repeats",
+        "1",
+        "--vehicles",
+        "2",
+    ])))
+    .unwrap();
+    for key in ["physics_steps_per_s", "real_time_factor", "scaling_2_cores"] {
+        assert!(sim[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+}
