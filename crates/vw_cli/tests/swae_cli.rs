@@ -1,15 +1,12 @@
 //! The `vw swae` commands, run as a user would, on a tiny config.
-#![allow(clippy::expect_used)] // test helpers: a failure to spawn is a test failure
+#![allow(clippy::expect_used)] // test helpers: a failed setup step is a test failure
+
+mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn vw(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vw"))
-        .args(args)
-        .output()
-        .expect("vw runs")
-}
+use common::vw;
 
 fn text(out: &Output) -> String {
     format!(

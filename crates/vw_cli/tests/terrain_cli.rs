@@ -1,19 +1,10 @@
 //! The `vw terrain` commands, run as a user would.
-#![allow(clippy::expect_used)] // test helpers: a failure to spawn is a test failure
+
+mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn vw(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vw"))
-        .args(args)
-        .output()
-        .expect("vw runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use common::{stderr, vw};
 
 #[test]
 fn stages_writes_heightmaps_previews_presets_and_a_summary() {
