@@ -60,6 +60,18 @@ pub(crate) fn crops_tensor(
     Tensor::from_data(TensorData::new(scaled, [n, 1, size, size]), device)
 }
 
+/// Errors unless `crops` holds a whole number of `size x size` crops.
+fn check_whole_crops(crops: &[f32], size: usize) -> Result<()> {
+    if crops.len().is_multiple_of(size * size) {
+        Ok(())
+    } else {
+        Err(LearnError::InvalidInput(format!(
+            "{} values is not a whole number of {size} x {size} crops",
+            crops.len()
+        )))
+    }
+}
+
 /// Raw (unnormalised) latent codes of `crops` (m), `[n, latent]` row-major.
 pub fn encode_raw(
     encoder: &Encoder,
@@ -69,12 +81,7 @@ pub fn encode_raw(
     device: &Device,
 ) -> Result<Vec<f32>> {
     let len = size * size;
-    if !crops.len().is_multiple_of(len) {
-        return Err(LearnError::InvalidInput(format!(
-            "{} values is not a whole number of {size} x {size} crops",
-            crops.len()
-        )));
-    }
+    check_whole_crops(crops, size)?;
     let mut out = Vec::with_capacity(crops.len() / len * config.latent);
     for chunk in crops.chunks(EVAL_BATCH * len) {
         let n = chunk.len() / len;
@@ -93,12 +100,7 @@ pub fn reconstruct(
     device: &Device,
 ) -> Result<Vec<f32>> {
     let len = size * size;
-    if !crops.len().is_multiple_of(len) {
-        return Err(LearnError::InvalidInput(format!(
-            "{} values is not a whole number of {size} x {size} crops",
-            crops.len()
-        )));
-    }
+    check_whole_crops(crops, size)?;
     let mut out = Vec::with_capacity(crops.len());
     for chunk in crops.chunks(EVAL_BATCH * len) {
         let n = chunk.len() / len;
