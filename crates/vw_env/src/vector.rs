@@ -55,6 +55,15 @@ impl VecEnv {
         Ok(Self { envs })
     }
 
+    /// A vector of already built environments, each on its own terrain (e.g. a mix of
+    /// curriculum stages). Errors if `envs` is empty.
+    pub fn from_envs(envs: Vec<RockCrawlEnv>) -> Result<Self> {
+        if envs.is_empty() {
+            return Err(EnvError::config("num_envs", 0, "must be > 0"));
+        }
+        Ok(Self { envs })
+    }
+
     /// Number of environments.
     pub fn len(&self) -> usize {
         self.envs.len()
