@@ -1,6 +1,11 @@
 """Steps/s of the Python single env and of the native vector env, as `vw bench env`.
 
     python python/benchmarks/bench_env.py [--json] [--stage 4] [--steps 300] [--repeats 3] [--envs 8]
+    python python/benchmarks/bench_env.py --rust-bin target/release/vw --rounds 3   # the table
+
+With ``--rust-bin``, runs ``vw bench env --json`` (same stage, steps, repeats, envs) and
+this benchmark alternately, ``--rounds`` times each, back to back, and prints a Markdown
+table of the medians over rounds with the ratios (docs/BENCHMARKS.md).
 
 Same protocol as the Rust `vw bench env` (crates/vw_cli/src/bench_env.rs): stage 4, the
 optimistic planner (normalised speed 0.3, steering clip(2 * heading_error)) computed in
@@ -20,6 +25,7 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
 import time
 
 import gymnasium as gym
@@ -73,20 +79,12 @@ def bench_core(core: "vertiwheel._core.VecEnv", steps: int, repeats: int) -> flo
     return steps * core.num_envs / statistics.median(times)
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--stage", type=int, default=4)
-    p.add_argument("--steps", type=int, default=300)
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--envs", type=int, default=8)
-    a = p.parse_args()
-
+def measure(a: argparse.Namespace) -> dict:
     made = gym.make(vertiwheel.ENV_ID, stage=a.stage)
     bare = vertiwheel.RockCrawlEnv(stage=a.stage)
     venv = vertiwheel.RockCrawlVectorEnv(num_envs=a.envs, stage=a.stage)
     core = vertiwheel._core.VecEnv(a.envs, stage=a.stage)
-    result = {
+    return {
         "stage": a.stage,
         "num_envs": a.envs,
         "steps": a.steps,
@@ -97,6 +95,62 @@ def main() -> None:
         "py_env_steps_per_s_vector": bench_vector(venv, a.steps, a.repeats),
         "py_env_steps_per_s_vector_core": bench_core(core, a.steps, a.repeats),
     }
+
+
+def rust(a: argparse.Namespace) -> dict:
+    cmd = [
+        a.rust_bin, "bench", "env", "--json", "--stage", str(a.stage), "--steps", str(a.steps),
+        "--repeats", str(a.repeats), "--envs", str(a.envs),
+    ]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compare(a: argparse.Namespace) -> None:
+    rows: dict = {}
+    for r in range(a.rounds):
+        for name, value in rust(a).items():
+            rows.setdefault(name, []).append(value)
+        for name, value in measure(a).items():
+            rows.setdefault(name, []).append(value)
+        print(f"round {r + 1}/{a.rounds} done", flush=True)
+    med = {k: statistics.median(v) for k, v in rows.items() if isinstance(v[0], (int, float))}
+    span = {k: (min(v), max(v)) for k, v in rows.items() if isinstance(v[0], (int, float))}
+    r1, rv = med["env_steps_per_s_1env"], med["env_steps_per_s_vector"]
+    table = [
+        ("Rust `RockCrawlEnv` (1 env, `vw bench env`)", "env_steps_per_s_1env", r1),
+        ("Python `gym.make(\"vertiwheel/RockCrawl-v0\")` (1 env)", "py_env_steps_per_s_1env_gym_make", r1),
+        ("Python `vertiwheel.RockCrawlEnv` (1 env, bare)", "py_env_steps_per_s_1env", r1),
+        (f"Rust `VecEnv` ({a.envs} envs, `vw bench env`)", "env_steps_per_s_vector", rv),
+        (f"Python `RockCrawlVectorEnv` ({a.envs} envs)", "py_env_steps_per_s_vector", rv),
+        (f"Python `vertiwheel._core.VecEnv` ({a.envs} envs, no info dicts)", "py_env_steps_per_s_vector_core", rv),
+    ]
+    print()
+    print(f"Stage {a.stage}, {a.steps} steps x {a.repeats} repeats per run, {a.rounds} alternating rounds:")
+    print()
+    print("| | env steps/s (median of rounds) | min-max over rounds | vs Rust, same kind |")
+    print("|---|---|---|---|")
+    for label, key, ref in table:
+        lo, hi = span[key]
+        print(f"| {label} | {med[key]:.0f} | {lo:.0f}-{hi:.0f} | {100 * med[key] / ref:.0f}% |")
+    if a.json:
+        print(json.dumps({"rounds": rows, "median": med}))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--stage", type=int, default=4)
+    p.add_argument("--steps", type=int, default=300)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--envs", type=int, default=8)
+    p.add_argument("--rust-bin", default=None, help="the vw binary: compare with `vw bench env`")
+    p.add_argument("--rounds", type=int, default=3, help="alternating rounds with --rust-bin")
+    a = p.parse_args()
+    if a.rust_bin:
+        compare(a)
+        return
+    result = measure(a)
     if a.json:
         print(json.dumps(result))
     else:

@@ -31,6 +31,7 @@ def main() -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
 
     env = make_vec_env(
         "vertiwheel/RockCrawl-v0",
@@ -51,7 +52,7 @@ def main() -> None:
     model.learn(total_timesteps=args.timesteps)
     print(f"trained {model.num_timesteps} steps in {time.time() - t0:.1f} s")
 
-    eval_env = gym.make("vertiwheel/RockCrawl-v0", stage=args.stage, terrain=args.terrain)
+    eval_env = Monitor(gym.make("vertiwheel/RockCrawl-v0", stage=args.stage, terrain=args.terrain))
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=2, deterministic=True)
     print(f"eval: mean episode return {mean:.1f} +/- {std:.1f} over 2 episodes")
     obs, _ = eval_env.reset(seed=123)

@@ -12,7 +12,7 @@ import pytest
 import vertiwheel
 from vertiwheel._common import BUNDLED_ASSETS
 
-from .conftest import REPO
+from conftest import REPO
 
 
 def test_bundled_scan_is_the_repository_scan() -> None:

@@ -14,7 +14,7 @@ import pytest
 
 import vertiwheel
 
-from .conftest import FIXTURES, fnv1a
+from conftest import FIXTURES, fnv1a
 
 FIXTURE = json.loads((FIXTURES / "rust_rollout.json").read_text())
 SCRIPT = np.array(FIXTURE["script"], dtype=np.float32)

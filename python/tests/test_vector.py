@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 import threading
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -59,31 +61,37 @@ def test_same_step_autoreset_matches_single_envs() -> None:
 
 
 def test_gil_is_released_while_stepping() -> None:
-    """A Python thread keeps running while the Rust vector env steps."""
-    venv = vertiwheel.RockCrawlVectorEnv(num_envs=8, stage=4)
-    venv.reset(seed=0)
-    actions = np.tile(np.array([0.3, 0.0], dtype=np.float32), (8, 1))
-    count = [0]
+    """A Python thread runs *inside* a native step call. With the GIL held it could run
+    only in the hand-over gaps just before and after the call, never in the middle third
+    of it (checked against a GIL-holding ctypes.PyDLL call, which counts 0 here)."""
+    n = 32
+    core = vertiwheel._core.VecEnv(n, stage=4)
+    core.reset(0)
+    actions = np.tile(np.array([0.3, 0.0], dtype=np.float32), (n, 1))
+    stamps: list = []
     stop = threading.Event()
 
     def spin() -> None:
         while not stop.is_set():
-            count[0] += 1
+            stamps.append(time.perf_counter())
 
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(0.001)
     worker = threading.Thread(target=spin)
     worker.start()
-    during = 0
+    inside = 0
     try:
-        for _ in range(10):
-            before = count[0]
-            venv._core.step(actions)
-            during += count[0] - before
+        for _ in range(3):
+            t0 = time.perf_counter()
+            core.step(actions)
+            t1 = time.perf_counter()
+            a, b = t0 + (t1 - t0) / 3, t1 - (t1 - t0) / 3
+            inside += sum(1 for t in stamps[-400000:] if a < t < b)
     finally:
         stop.set()
         worker.join()
-    # With the GIL held for the ~10 ms of each step, the thread could not count at all
-    # inside it; released, it counts many thousands of times.
-    assert during > 1000, during
+        sys.setswitchinterval(old)
+    assert inside > 0
 
 
 def test_render_vector() -> None:
