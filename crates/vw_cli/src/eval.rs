@@ -1,12 +1,14 @@
 //! `vw eval`: the paper's Table I for any set of approaches.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use vw_env::EnvConfig;
+use vw_env::{EnvConfig, Policy};
 use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory, evaluate, write_report};
+use vw_rl::{Agent, LearnedPolicy, bundled_policy_dir};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -32,6 +34,37 @@ pub struct EvalArgs {
     /// the documented defaults of `OptimisticConfig` / `NaiveConfig`.
     #[arg(long)]
     planner_config: Option<PathBuf>,
+    /// The policy `rl` means: a checkpoint or exported policy directory (e.g.
+    /// `runs/train/checkpoint`); default the bundled one, `<assets>/policy`.
+    #[arg(long)]
+    policy: Option<PathBuf>,
+}
+
+/// The learned policy: one shared agent, a cheap wrapper per trial.
+pub struct Learned(pub Arc<Agent>);
+
+impl PolicyFactory for Learned {
+    fn name(&self) -> String {
+        "rl".into()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(LearnedPolicy::new(self.0.clone()))
+    }
+}
+
+/// Loads the agent in `dir` (default the bundled policy) with a message that says where
+/// a policy comes from when there is none.
+pub fn load_agent(dir: Option<&Path>, assets: &Path) -> Result<Agent> {
+    let dir = dir.map_or_else(|| bundled_policy_dir(assets), Path::to_path_buf);
+    if !dir.join(vw_rl::checkpoint::MANIFEST_FILE).is_file() {
+        bail!(
+            "no trained policy in {} (train one with `vw train` or `vw reproduce`, or pass \
+             --policy DIR)",
+            dir.display()
+        );
+    }
+    Agent::load(&dir, assets).with_context(|| format!("loading the policy in {}", dir.display()))
 }
 
 /// The `--planner-config` file.
@@ -63,28 +96,47 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     };
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);
+    let learned = if args.approach.iter().any(|a| a.trim() == "rl") {
+        Some(Learned(Arc::new(load_agent(
+            args.policy.as_deref(),
+            assets,
+        )?)))
+    } else {
+        None
+    };
     let mut approaches: Vec<&dyn PolicyFactory> = Vec::new();
     for name in &args.approach {
         match name.trim() {
             "optimistic" => approaches.push(&optimistic),
             "naive" => approaches.push(&naive),
-            "rl" => bail!(
-                "approach `rl`: no trained policy is bundled yet (PPO training lands with issue 6)"
-            ),
+            "rl" => {
+                if let Some(l) = &learned {
+                    approaches.push(l);
+                }
+            }
             other => bail!("unknown approach `{other}`: use optimistic, naive or rl"),
         }
     }
+    run_eval(&config, &approaches, assets, &args.out)
+}
+
+/// Evaluates `approaches`, writes the report files into `out` and prints the table.
+pub fn run_eval(
+    config: &EvalConfig,
+    approaches: &[&dyn PolicyFactory],
+    assets: &Path,
+    out: &Path,
+) -> Result<()> {
     let total = (config.trials * config.stages.len() * approaches.len()) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials  {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let (report, terrains) = evaluate(&config, &approaches, assets, &|| bar.inc(1))?;
+    let (report, terrains) = evaluate(config, approaches, assets, &|| bar.inc(1))?;
     bar.finish_and_clear();
     println!("evaluated {total} trials in {:.1} s", report.wall_time_s);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let files = write_report(&report, &terrains, &args.out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let files = write_report(&report, &terrains, out)?;
     print!("{}", vw_eval::markdown(&report));
     println!(
         "\nwrote {}, {}, {} and {} plots",

@@ -3,9 +3,11 @@
 mod bench;
 mod bench_env;
 mod eval;
+mod reproduce;
 mod sim;
 mod swae;
 mod terrain;
+mod train;
 
 use std::path::PathBuf;
 
@@ -35,6 +37,10 @@ enum Command {
     Bench(bench::BenchCommand),
     /// Evaluate approaches over the paper's stages and trials (Table I).
     Eval(eval::EvalArgs),
+    /// The whole pipeline: terrains, encoder, PPO with curriculum, Table I (the main job).
+    Reproduce(reproduce::ReproduceArgs),
+    /// Train the PPO policy through the curriculum (checkpoints, --resume).
+    Train(train::TrainArgs),
     /// Pretrain, evaluate and benchmark the SWAE elevation encoder.
     #[command(subcommand)]
     Swae(swae::SwaeCommand),
@@ -49,5 +55,7 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(cmd) => bench::run(cmd, &assets),
         Command::Eval(args) => eval::run(&args, &assets),
         Command::Swae(cmd) => swae::run(cmd, &assets),
+        Command::Train(args) => train::run(&args, &assets),
+        Command::Reproduce(args) => reproduce::run(&args, &assets),
     }
 }

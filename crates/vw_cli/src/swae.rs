@@ -48,23 +48,23 @@ pub struct DatasetArgs {
 pub struct TrainArgs {
     /// Config TOML; default: the built-in defaults (those of the bundled encoder).
     #[arg(long)]
-    config: Option<PathBuf>,
+    pub(crate) config: Option<PathBuf>,
     /// Crop set directory: loaded if it holds both `.vwcrops` files, else sampled and saved
     /// there. Without it the crops are sampled in memory.
     #[arg(long)]
-    data: Option<PathBuf>,
+    pub(crate) data: Option<PathBuf>,
     /// Checkpoint directory to write.
     #[arg(long, default_value = "runs/swae")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Override the config's epochs.
     #[arg(long)]
-    epochs: Option<usize>,
+    pub(crate) epochs: Option<usize>,
     /// Override the config's seed.
     #[arg(long)]
-    seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// No progress bar.
     #[arg(long)]
-    quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -149,7 +149,7 @@ fn matches_config(set: &CropDataset, config: &SwaeConfig, want: usize) -> bool {
     set.size() == config.dataset.crop.size && set.seed() == config.seed && set.len() == want
 }
 
-fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
+pub(crate) fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
     let mut config = load_config(a.config.as_deref())?;
     if let Some(e) = a.epochs {
         config.train.epochs = e;
@@ -292,7 +292,7 @@ fn write_log(dir: &Path, log: &[EpochRecord]) -> Result<()> {
     loss_png(&dir.join("loss.png"), log)
 }
 
-fn ensure_font() -> Result<()> {
+pub(crate) fn ensure_font() -> Result<()> {
     static OK: OnceLock<bool> = OnceLock::new();
     let ok = *OK.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
@@ -305,13 +305,13 @@ fn ensure_font() -> Result<()> {
     }
 }
 
-fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<()> {
+pub(crate) fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<()> {
     let img = image::RgbImage::from_raw(w, h, buf).context("image buffer size")?;
     img.save_with_format(path, image::ImageFormat::Png)
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing: {e}")
 }
 

@@ -39,13 +39,13 @@ pub enum RuggedSource {
 pub struct StagesArgs {
     /// Output directory.
     #[arg(long, default_value = "runs/terrain")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Override the presets' seed.
     #[arg(long)]
-    seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Where the rugged end map comes from.
     #[arg(long, value_enum, default_value_t = RuggedSource::RockField)]
-    source: RuggedSource,
+    pub(crate) source: RuggedSource,
 }
 
 #[derive(Debug, Args)]
@@ -166,7 +166,7 @@ struct StageSummary {
     stats: HeightmapStats,
 }
 
-fn stages(args: &StagesArgs, assets: &Path) -> Result<()> {
+pub(crate) fn stages(args: &StagesArgs, assets: &Path) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let curriculum = Curriculum::default();

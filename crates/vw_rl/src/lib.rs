@@ -1,3 +1,37 @@
 //! Vertiwheel's reinforcement learning: PPO (clipped surrogate, GAE, observation
 //! normalisation) over `[frozen SWAE latent, heading error, speed]`, trained through the
-//! paper's four-stage difficulty curriculum.
+//! paper's four-stage difficulty curriculum (or an adaptive one).
+//!
+//! Read it top to bottom like cleanrl's `ppo_continuous_action.py`:
+//! - [`config`]: every hyper-parameter, with its default and why;
+//! - [`features`]: observation -> feature row;
+//! - [`network`]: the actor-critic;
+//! - [`loss`]: Gaussian log-probability and the clipped objective;
+//! - [`gae`]: advantages with time-limit bootstrapping;
+//! - [`normalize`]: running observation and reward statistics;
+//! - [`curriculum`]: stage / weight selection;
+//! - [`trainer`]: the loop;
+//! - [`checkpoint`]: atomic save, checked load, resume;
+//! - [`agent`]: the trained policy for evaluation and deployment.
+
+pub mod agent;
+pub mod checkpoint;
+pub mod config;
+pub mod curriculum;
+pub mod envs;
+mod error;
+pub mod features;
+pub mod gae;
+pub mod loss;
+pub mod network;
+pub mod normalize;
+pub mod record;
+pub mod trainer;
+
+pub use agent::{Agent, LearnedPolicy, bundled_policy_dir};
+pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
+pub use config::{CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig};
+pub use curriculum::CurriculumState;
+pub use error::{Result, RlError};
+pub use record::IterationRecord;
+pub use trainer::{Trainer, TrainerState, best_per_stage};

@@ -1,0 +1,183 @@
+//! `vw reproduce`: the paper's pipeline in one command, from nothing to Table I.
+//!
+//! 1. stage terrains (heightmaps + previews) -> `<out>/terrain/`;
+//! 2. the SWAE encoder: the bundled one, or pretrained afresh with `--pretrain-swae`
+//!    -> `<out>/swae/`;
+//! 3. PPO through the curriculum -> `<out>/train/` (checkpoints; `--resume` continues);
+//! 4. evaluation of rl, optimistic and naive on 4 stages x 25 trials -> `<out>/report.md`,
+//!    `report.csv`, `report.json` (the shape `vw eval` writes), `trials.json`, `plots/`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serde::Serialize;
+use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory};
+use vw_rl::{Agent, Trainer, find_checkpoint};
+
+use crate::eval::{Learned, run_eval};
+use crate::terrain::{RuggedSource, StagesArgs, stages};
+use crate::train::{TrainArgs, config_from, train};
+
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output directory.
+    #[arg(long, default_value = "runs/reproduce")]
+    out: PathBuf,
+    /// Training config (TOML); default the documented defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Overrides the training seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Overrides the training budget (environment steps).
+    #[arg(long)]
+    total_steps: Option<u64>,
+    /// Curriculum: threshold (the paper's) or adaptive.
+    #[arg(long)]
+    curriculum: Option<String>,
+    /// Pretrain a new SWAE encoder instead of reusing the bundled one (about 5 minutes).
+    #[arg(long)]
+    pretrain_swae: bool,
+    /// Continue an interrupted run in --out (training resumes from its last checkpoint).
+    #[arg(long)]
+    resume: bool,
+    /// Evaluation trials per stage.
+    #[arg(long, default_value_t = 25)]
+    trials: usize,
+    /// Evaluation seed (distinct from the training seeds).
+    #[arg(long, default_value_t = 2024)]
+    eval_seed: u64,
+}
+
+/// Wall time of each phase, written to `<out>/timing.json`.
+#[derive(Debug, Default, Serialize)]
+struct Timing {
+    terrain_s: f64,
+    swae_s: f64,
+    train_s: f64,
+    eval_s: f64,
+    total_s: f64,
+}
+
+pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
+    let start = Instant::now();
+    let mut timing = Timing::default();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let train_dir = args.out.join("train");
+    if find_checkpoint(&train_dir).is_some() && !args.resume {
+        bail!(
+            "{} already holds a training run; continue it with --resume or choose another --out",
+            train_dir.display()
+        );
+    }
+
+    println!(
+        "[1/4] stage terrains -> {}",
+        args.out.join("terrain").display()
+    );
+    let t = Instant::now();
+    stages(
+        &StagesArgs {
+            out: args.out.join("terrain"),
+            seed: None,
+            source: RuggedSource::RockField,
+        },
+        assets,
+    )?;
+    timing.terrain_s = t.elapsed().as_secs_f64();
+
+    let train_args = TrainArgs {
+        config: args.config.clone(),
+        out: train_dir.clone(),
+        resume: args.resume,
+        seed: args.seed,
+        total_steps: args.total_steps,
+        curriculum: args.curriculum.clone(),
+    };
+    let mut config = config_from(&train_args)?;
+    let t = Instant::now();
+    if args.pretrain_swae {
+        let swae_dir = args.out.join("swae");
+        println!(
+            "[2/4] pretraining the SWAE encoder -> {}",
+            swae_dir.display()
+        );
+        if !(args.resume && swae_dir.join("weights.bpk").is_file()) {
+            crate::swae::train_cmd(
+                &crate::swae::TrainArgs {
+                    config: None,
+                    data: None,
+                    out: swae_dir.clone(),
+                    epochs: None,
+                    seed: None,
+                    quiet: false,
+                },
+                assets,
+            )?;
+        }
+        config.encoder = Some(std::path::absolute(&swae_dir).unwrap_or(swae_dir));
+    } else {
+        println!(
+            "[2/4] reusing the bundled SWAE encoder ({}; --pretrain-swae trains a new one)",
+            vw_learn::bundled_encoder_dir(assets).display()
+        );
+    }
+    timing.swae_s = t.elapsed().as_secs_f64();
+
+    println!(
+        "[3/4] PPO, {} curriculum, {} steps -> {}",
+        match config.curriculum.mode {
+            vw_rl::CurriculumMode::Threshold => "threshold",
+            vw_rl::CurriculumMode::Adaptive => "adaptive",
+        },
+        config.total_steps,
+        train_dir.display()
+    );
+    let t = Instant::now();
+    let trainer = if args.resume && find_checkpoint(&train_dir).is_some() {
+        Trainer::resume(assets, &train_dir)?
+    } else {
+        Trainer::new(config, assets, &train_dir)?
+    };
+    train(trainer, &train_dir)?;
+    timing.train_s = t.elapsed().as_secs_f64();
+
+    println!(
+        "[4/4] evaluation: rl, optimistic, naive -> {}",
+        args.out.display()
+    );
+    let t = Instant::now();
+    let policy = train_dir.join(vw_rl::CHECKPOINT_DIR);
+    let agent = Agent::load(&policy, assets)
+        .with_context(|| format!("loading the trained policy {}", policy.display()))?;
+    let learned = Learned(Arc::new(agent));
+    let optimistic = Optimistic::default();
+    let naive = Naive::default();
+    let approaches: [&dyn PolicyFactory; 3] = [&learned, &optimistic, &naive];
+    let eval = EvalConfig {
+        stages: vec![1, 2, 3, 4],
+        trials: args.trials,
+        seed: args.eval_seed,
+        env: vw_env::EnvConfig::default(),
+    };
+    run_eval(&eval, &approaches, assets, &args.out)?;
+    timing.eval_s = t.elapsed().as_secs_f64();
+    timing.total_s = start.elapsed().as_secs_f64();
+    std::fs::write(
+        args.out.join("timing.json"),
+        serde_json::to_string_pretty(&timing)?,
+    )?;
+    println!(
+        "reproduced in {:.1} min (terrain {:.0} s, swae {:.0} s, training {:.0} s, evaluation {:.0} s)",
+        timing.total_s / 60.0,
+        timing.terrain_s,
+        timing.swae_s,
+        timing.train_s,
+        timing.eval_s
+    );
+    Ok(())
+}

@@ -1,0 +1,270 @@
+//! `vw train`: PPO with the curriculum, checkpoints and resume; the curves PNG.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use vw_rl::{
+    CurriculumMode, IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage,
+    find_checkpoint,
+};
+
+use crate::swae::{draw_err, ensure_font, save_rgb};
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Training config (TOML, see `vw_rl::TrainConfig`); default the documented defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Run directory: config.toml, checkpoint/, train_log.csv, curves.png, summary.json.
+    #[arg(long, default_value = "runs/train")]
+    pub out: PathBuf,
+    /// Continue the run in --out from its last checkpoint (its saved config is used).
+    #[arg(long)]
+    pub resume: bool,
+    /// Overrides the config's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overrides the config's total environment steps.
+    #[arg(long)]
+    pub total_steps: Option<u64>,
+    /// Overrides the curriculum mode: threshold (the paper's) or adaptive.
+    #[arg(long)]
+    pub curriculum: Option<String>,
+}
+
+/// The config `args` select (file or defaults, then the overrides).
+pub fn config_from(args: &TrainArgs) -> Result<TrainConfig> {
+    let mut config = match &args.config {
+        Some(p) => TrainConfig::from_file(p)?,
+        None => TrainConfig::default(),
+    };
+    if let Some(s) = args.seed {
+        config.seed = s;
+    }
+    if let Some(t) = args.total_steps {
+        config.total_steps = t;
+    }
+    if let Some(m) = &args.curriculum {
+        config.curriculum.mode = match m.as_str() {
+            "threshold" => CurriculumMode::Threshold,
+            "adaptive" => CurriculumMode::Adaptive,
+            other => bail!("unknown curriculum `{other}`: use threshold or adaptive"),
+        };
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+pub fn run(args: &TrainArgs, assets: &Path) -> Result<()> {
+    let trainer = if args.resume {
+        if find_checkpoint(&args.out).is_none() {
+            bail!(
+                "--resume: no checkpoint in {} (start a run without --resume)",
+                args.out.display()
+            );
+        }
+        Trainer::resume(assets, &args.out)?
+    } else {
+        if find_checkpoint(&args.out).is_some() {
+            bail!(
+                "{} already holds a run; continue it with --resume or choose another --out",
+                args.out.display()
+            );
+        }
+        Trainer::new(config_from(args)?, assets, &args.out)?
+    };
+    train(trainer, &args.out)?;
+    Ok(())
+}
+
+/// Runs `trainer` to the end of its budget with a progress bar, then writes the log, the
+/// curves and the summary into `out`. Returns the final state's summary.
+pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
+    let config = trainer.config().clone();
+    std::fs::write(out.join("config.toml"), config.to_toml()?)
+        .with_context(|| format!("writing {}", out.join("config.toml").display()))?;
+    let total = config.iterations() as u64;
+    let done = trainer.state().iteration as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} it  {elapsed} (eta {eta})  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(done);
+    let log_path = out.join("train_log.csv");
+    trainer.run(&mut |state: &TrainerState| {
+        let Some(r) = state.log.last() else { return };
+        bar.set_position(r.iteration as u64);
+        bar.set_message(format!(
+            "stage {} (w {:.2})  success {}  return {}  {:.0} steps/s",
+            r.stage,
+            r.weight,
+            r.success_rate_window
+                .map_or("-".into(), |s| format!("{:.0}%", s * 100.0)),
+            r.episodic_return.map_or("-".into(), |v| format!("{v:.0}")),
+            r.sps
+        ));
+        // The CSV is rewritten every iteration so a killed run keeps its log.
+        let _ = std::fs::write(&log_path, IterationRecord::csv(&state.log));
+    })?;
+    bar.finish_and_clear();
+    let state = trainer.state();
+    std::fs::write(&log_path, IterationRecord::csv(&state.log))
+        .with_context(|| format!("writing {}", log_path.display()))?;
+    curves_png(&out.join("curves.png"), &state.log)?;
+    let summary = Summary {
+        iterations: state.iteration,
+        global_step: state.global_step,
+        episodes: state.episodes,
+        final_stage: state.curriculum.stage(),
+        final_weight: state.curriculum.weight(),
+        best_mean_return_per_stage: best_per_stage(state, &config),
+        wall_s: state.log.last().map_or(0.0, |r| r.wall_s),
+    };
+    let text = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(out.join("summary.json"), text)
+        .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
+    println!(
+        "trained {} iterations ({} steps, {} episodes) in {:.0} s; final stage {} (w {:.2}); \
+         best mean return per stage {:?}",
+        summary.iterations,
+        summary.global_step,
+        summary.episodes,
+        summary.wall_s,
+        summary.final_stage,
+        summary.final_weight,
+        summary.best_mean_return_per_stage
+    );
+    Ok(summary)
+}
+
+/// What `summary.json` holds.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Summary {
+    /// Iterations done.
+    pub iterations: usize,
+    /// Environment steps.
+    pub global_step: u64,
+    /// Episodes finished.
+    pub episodes: u64,
+    /// Curriculum stage at the end.
+    pub final_stage: usize,
+    /// Terrain weight at the end.
+    pub final_weight: f32,
+    /// Best mean return of a full curriculum window per stage (the paper's last row).
+    pub best_mean_return_per_stage: Vec<Option<f32>>,
+    /// Training wall time (s), over all resumed parts.
+    pub wall_s: f64,
+}
+
+/// Reads one value of a record.
+type Series = (&'static str, RGBColor, fn(&IterationRecord) -> Option<f32>);
+
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+const RED_: RGBColor = RGBColor(214, 39, 40);
+
+/// The training curves: one panel per diagnostic, against environment steps.
+pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
+    ensure_font()?;
+    let panels: [(&str, Vec<Series>); 6] = [
+        (
+            "episodic return",
+            vec![("mean return", BLUE, |r| r.episodic_return)],
+        ),
+        (
+            "success rate / curriculum",
+            vec![
+                ("success (window)", BLUE, |r| r.success_rate_window),
+                ("success (iteration)", ORANGE, |r| r.success_rate_iteration),
+                ("terrain weight w", RED_, |r| Some(r.weight)),
+            ],
+        ),
+        (
+            "losses",
+            vec![
+                ("policy", BLUE, |r| Some(r.policy_loss)),
+                ("value", ORANGE, |r| Some(r.value_loss)),
+            ],
+        ),
+        (
+            "approx KL / clip fraction",
+            vec![
+                ("approx_kl x 10", BLUE, |r| Some(r.approx_kl * 10.0)),
+                ("clipfrac", ORANGE, |r| Some(r.clipfrac)),
+            ],
+        ),
+        (
+            "explained variance / entropy",
+            vec![
+                ("explained variance", BLUE, |r| {
+                    Some(r.explained_variance).filter(|v| v.is_finite())
+                }),
+                ("action std", GREEN, |r| Some(r.action_std)),
+            ],
+        ),
+        ("env steps/s", vec![("SPS", BLUE, |r| Some(r.sps))]),
+    ];
+    let (w, h) = (1500u32, 820u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let areas = root.split_evenly((2, 3));
+        let x_max = log.last().map_or(1.0, |r| r.global_step as f32).max(1.0);
+        for (area, (title, series)) in areas.iter().zip(panels) {
+            let vals: Vec<f32> = log
+                .iter()
+                .flat_map(|r| series.iter().filter_map(move |s| (s.2)(r)))
+                .filter(|v| v.is_finite())
+                .collect();
+            let lo = vals.iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = vals.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let (lo, hi) = if lo.is_finite() && hi > lo {
+                (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+            } else if lo.is_finite() {
+                (lo - 1.0, lo + 1.0)
+            } else {
+                (0.0, 1.0)
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(title, ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(34)
+                .y_label_area_size(56)
+                .build_cartesian_2d(0f32..x_max, lo..hi)
+                .map_err(draw_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("environment steps")
+                .label_style(("sans-serif", 12))
+                .draw()
+                .map_err(draw_err)?;
+            for (name, color, f) in series {
+                chart
+                    .draw_series(LineSeries::new(
+                        log.iter().filter_map(|r| {
+                            f(r).filter(|v| v.is_finite())
+                                .map(|v| (r.global_step as f32, v))
+                        }),
+                        color.stroke_width(2),
+                    ))
+                    .map_err(draw_err)?
+                    .label(name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .draw()
+                .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    save_rgb(path, w, h, buf)
+}

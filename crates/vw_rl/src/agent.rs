@@ -1,0 +1,137 @@
+//! The trained policy for driving: frozen encoder + observation normaliser + actor mean,
+//! no optimiser, no autodiff. What evaluation and deployment load.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use burn::tensor::{Device, Tensor, TensorData};
+use vw_env::{Action, Observation, Policy};
+
+use crate::checkpoint::load_checkpoint;
+use crate::error::{Result, RlError};
+use crate::features::FeatureExtractor;
+use crate::network::ActorCritic;
+use crate::normalize::RunningMeanStd;
+use crate::trainer::{ACT_DIM, load_encoder};
+
+/// Where the bundled trained policy lives inside an asset directory.
+pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
+    assets.join("policy")
+}
+
+/// A trained actor ready to drive (deterministic: the Gaussian's mean, clipped to the
+/// action box).
+#[derive(Debug)]
+pub struct Agent {
+    features: FeatureExtractor,
+    net: ActorCritic,
+    obs_rms: Option<RunningMeanStd>,
+    obs_clip: f32,
+    device: Device,
+    dir: PathBuf,
+}
+
+impl Agent {
+    /// Loads a checkpoint or exported policy directory; the encoder is the one its config
+    /// names (the bundled one in `assets` by default) and must match the checksum the
+    /// policy was trained with.
+    pub fn load(dir: &Path, assets: &Path) -> Result<Self> {
+        let device = Device::default();
+        let ck = load_checkpoint(dir, &device)?;
+        let (encoder, sum) = load_encoder(&ck.config, assets)?;
+        if sum != ck.manifest.encoder_fnv1a64 {
+            return Err(RlError::bad_checkpoint(
+                dir,
+                format!(
+                    "the policy was trained on encoder weights {}, but the encoder found is {sum}",
+                    ck.manifest.encoder_fnv1a64
+                ),
+            ));
+        }
+        let features = FeatureExtractor::new(encoder);
+        if features.dim() != ck.manifest.obs_dim {
+            return Err(RlError::bad_checkpoint(
+                dir,
+                format!(
+                    "the network takes {} inputs, the encoder gives {}",
+                    ck.manifest.obs_dim,
+                    features.dim()
+                ),
+            ));
+        }
+        Ok(Self {
+            features,
+            net: ck.model,
+            obs_rms: ck.config.ppo.norm_obs.then_some(ck.manifest.state.obs_rms),
+            obs_clip: ck.config.ppo.obs_clip,
+            device,
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// The directory it was loaded from.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Actions for a batch of observations (one encoder and one MLP call).
+    pub fn act_batch(&self, obs: &[Observation]) -> Result<Vec<Action>> {
+        if obs.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut x = self.features.features(obs)?;
+        if let Some(rms) = &self.obs_rms {
+            rms.normalize(&mut x, self.obs_clip);
+        }
+        let n = obs.len();
+        let t = Tensor::<2>::from_data(TensorData::new(x, [n, self.features.dim()]), &self.device);
+        let mean = self
+            .net
+            .actor_mean(t)
+            .try_into_data()
+            .map_err(|e| RlError::Tensor(format!("{e:?}")))?
+            .try_to_vec::<f32>()
+            .map_err(|e| RlError::Tensor(format!("{e:?}")))?;
+        Ok(mean
+            .chunks_exact(ACT_DIM)
+            .map(|m| [m[0].clamp(-1.0, 1.0), m[1].clamp(-1.0, 1.0)])
+            .collect())
+    }
+}
+
+/// [`Agent`] as a [`Policy`] (cheap to clone: the agent is shared).
+#[derive(Debug, Clone)]
+pub struct LearnedPolicy {
+    agent: Arc<Agent>,
+    errors: usize,
+}
+
+impl LearnedPolicy {
+    /// Wraps a shared agent.
+    pub fn new(agent: Arc<Agent>) -> Self {
+        Self { agent, errors: 0 }
+    }
+
+    /// Observations the agent could not act on (and stopped the vehicle instead).
+    pub fn errors(&self) -> usize {
+        self.errors
+    }
+}
+
+impl Policy for LearnedPolicy {
+    fn name(&self) -> &str {
+        "rl"
+    }
+
+    /// The agent's action; a malformed observation (wrong crop size, NaN) stops the
+    /// vehicle rather than panicking, and is counted in [`LearnedPolicy::errors`].
+    fn act(&mut self, obs: &Observation) -> Action {
+        match self.agent.act_batch(std::slice::from_ref(obs)) {
+            Ok(a) => a.first().copied().unwrap_or([0.0, 0.0]),
+            Err(_) => {
+                self.errors += 1;
+                [0.0, 0.0]
+            }
+        }
+    }
+}

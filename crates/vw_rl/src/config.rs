@@ -1,0 +1,358 @@
+//! Every hyper-parameter of a training run, in one TOML-serialisable struct, saved with
+//! each checkpoint. Defaults follow cleanrl's `ppo_continuous_action.py` except where a doc
+//! line says why not.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use vw_env::EnvConfig;
+
+use crate::error::{Result, RlError};
+
+/// PPO hyper-parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Adam learning rate at the start. Default 3e-4 (cleanrl).
+    pub learning_rate: f64,
+    /// Anneal the learning rate linearly to 0 over the run. Default true.
+    pub anneal_lr: bool,
+    /// Adam epsilon. Default 1e-5 (cleanrl; PyTorch's 1e-8 is less stable for PPO).
+    pub adam_eps: f32,
+    /// Parallel environments. Default 16 (cleanrl: 1; more envs decorrelate the batch and
+    /// keep both cores busy).
+    pub num_envs: usize,
+    /// Control steps per environment per rollout. Default 128 (batch 16 x 128 = 2048, as
+    /// cleanrl's 1 x 2048).
+    pub num_steps: usize,
+    /// Discount. Default 0.99.
+    pub gamma: f32,
+    /// GAE lambda. Default 0.95.
+    pub gae_lambda: f32,
+    /// Minibatches per epoch. Default 32 (minibatch 64, cleanrl).
+    pub num_minibatches: usize,
+    /// Optimisation epochs per rollout. Default 10.
+    pub update_epochs: usize,
+    /// Normalise advantages per minibatch. Default true.
+    pub norm_adv: bool,
+    /// Surrogate clipping coefficient. Default 0.2.
+    pub clip_coef: f32,
+    /// Clip the value loss around the old values. Default true.
+    pub clip_vloss: bool,
+    /// Entropy bonus coefficient. Default 0.001 (cleanrl: 0; a small bonus keeps the
+    /// steering noise from collapsing before the stage-4 terrain is seen).
+    pub ent_coef: f32,
+    /// Value loss coefficient. Default 0.5.
+    pub vf_coef: f32,
+    /// Global gradient-norm clip. Default 0.5.
+    pub max_grad_norm: f32,
+    /// Stop the epochs early when the approximate KL passes this. Default none.
+    pub target_kl: Option<f32>,
+    /// Hidden layer widths of the actor and of the critic (tanh). Default [64, 64].
+    pub hidden: Vec<usize>,
+    /// Initial log standard deviation of the actions. Default -0.5 (std 0.61; cleanrl: 0,
+    /// which at a +-1 action bound saturates the throttle half the time).
+    pub init_log_std: f32,
+    /// Normalise observations with running statistics. Default true.
+    pub norm_obs: bool,
+    /// Clip normalised observations to +-this. Default 10.
+    pub obs_clip: f32,
+    /// Scale rewards by the running std of the discounted return. Default true.
+    pub norm_reward: bool,
+    /// Clip scaled rewards to +-this. Default 10.
+    pub reward_clip: f32,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            learning_rate: 3e-4,
+            anneal_lr: true,
+            adam_eps: 1e-5,
+            num_envs: 16,
+            num_steps: 128,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            num_minibatches: 32,
+            update_epochs: 10,
+            norm_adv: true,
+            clip_coef: 0.2,
+            clip_vloss: true,
+            ent_coef: 0.001,
+            vf_coef: 0.5,
+            max_grad_norm: 0.5,
+            target_kl: None,
+            hidden: vec![64, 64],
+            init_log_std: -0.5,
+            norm_obs: true,
+            obs_clip: 10.0,
+            norm_reward: true,
+            reward_clip: 10.0,
+        }
+    }
+}
+
+impl PpoConfig {
+    /// Samples per rollout (`num_envs * num_steps`).
+    pub fn batch_size(&self) -> usize {
+        self.num_envs * self.num_steps
+    }
+
+    /// Samples per minibatch.
+    pub fn minibatch_size(&self) -> usize {
+        self.batch_size() / self.num_minibatches.max(1)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(RlError::config(name, v, "must be finite and > 0"))
+            }
+        };
+        let unit = |name: &str, v: f32| {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(RlError::config(name, v, "must be in [0, 1]"))
+            }
+        };
+        pos("ppo.learning_rate", self.learning_rate)?;
+        pos("ppo.adam_eps", f64::from(self.adam_eps))?;
+        pos("ppo.clip_coef", f64::from(self.clip_coef))?;
+        pos("ppo.max_grad_norm", f64::from(self.max_grad_norm))?;
+        pos("ppo.obs_clip", f64::from(self.obs_clip))?;
+        pos("ppo.reward_clip", f64::from(self.reward_clip))?;
+        unit("ppo.gamma", self.gamma)?;
+        unit("ppo.gae_lambda", self.gae_lambda)?;
+        for (name, v) in [
+            ("ppo.ent_coef", self.ent_coef),
+            ("ppo.vf_coef", self.vf_coef),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(RlError::config(name, v, "must be finite and >= 0"));
+            }
+        }
+        if !self.init_log_std.is_finite() {
+            return Err(RlError::config(
+                "ppo.init_log_std",
+                self.init_log_std,
+                "must be finite",
+            ));
+        }
+        if let Some(kl) = self.target_kl {
+            pos("ppo.target_kl", f64::from(kl))?;
+        }
+        for (name, v) in [
+            ("ppo.num_envs", self.num_envs),
+            ("ppo.num_steps", self.num_steps),
+            ("ppo.num_minibatches", self.num_minibatches),
+            ("ppo.update_epochs", self.update_epochs),
+        ] {
+            if v == 0 {
+                return Err(RlError::config(name, v, "must be > 0"));
+            }
+        }
+        if self.minibatch_size() < 2 {
+            return Err(RlError::config(
+                "ppo.num_minibatches",
+                self.num_minibatches,
+                "leaves fewer than 2 samples per minibatch",
+            ));
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(RlError::config(
+                "ppo.hidden",
+                format!("{:?}", self.hidden),
+                "needs at least one layer, every width > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How the terrain difficulty follows the agent's progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CurriculumMode {
+    /// The paper's: fixed stages, promoted when the recent success rate passes the stage's
+    /// threshold.
+    Threshold,
+    /// Beyond the paper (its future work): the interpolation weight `w` moves continuously
+    /// up or down with the recent success rate.
+    Adaptive,
+}
+
+/// The difficulty curriculum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CurriculumConfig {
+    /// Default threshold.
+    pub mode: CurriculumMode,
+    /// Episodes of the current level the success rate is measured over. Default 50 (the
+    /// original's 10 promotes on luck: with 16 envs, 10 episodes finish within a second).
+    pub window: usize,
+    /// Threshold mode: success rate that promotes out of stage k (one per stage but the
+    /// last). Default [0.9, 0.9, 0.8] (the original: 1.0, 1.0, 0.8 over 10 episodes; 1.0
+    /// over 50 episodes is rarely met even by a good policy on terrain with unlucky
+    /// starts, so it would stall the curriculum).
+    pub thresholds: Vec<f32>,
+    /// Fraction of the environments that keep driving on easier levels than the current
+    /// one, uniformly drawn, so that the policy does not forget them. Default 0.25.
+    pub replay_fraction: f32,
+    /// Adaptive mode: the first weight. Default 0.25 (stage 1).
+    pub adaptive_start: f32,
+    /// Adaptive mode: change of `w` per decision. Default 0.05.
+    pub adaptive_step: f32,
+    /// Adaptive mode: raise `w` when the recent success rate is above this. Default 0.8.
+    pub raise_above: f32,
+    /// Adaptive mode: lower `w` when the recent success rate is below this. Default 0.5.
+    pub lower_below: f32,
+}
+
+impl Default for CurriculumConfig {
+    fn default() -> Self {
+        Self {
+            mode: CurriculumMode::Threshold,
+            window: 50,
+            thresholds: vec![0.9, 0.9, 0.8],
+            replay_fraction: 0.25,
+            adaptive_start: 0.25,
+            adaptive_step: 0.05,
+            raise_above: 0.8,
+            lower_below: 0.5,
+        }
+    }
+}
+
+impl CurriculumConfig {
+    /// Checks every field against a curriculum of `stages` stages.
+    pub fn validate(&self, stages: usize) -> Result<()> {
+        if self.window == 0 {
+            return Err(RlError::config("curriculum.window", 0, "must be > 0"));
+        }
+        if self.mode == CurriculumMode::Threshold && self.thresholds.len() + 1 < stages {
+            return Err(RlError::config(
+                "curriculum.thresholds",
+                format!("{:?}", self.thresholds),
+                "needs one threshold per stage except the last",
+            ));
+        }
+        let unit = |name: &str, v: f32| {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(RlError::config(name, v, "must be in [0, 1]"))
+            }
+        };
+        for &t in &self.thresholds {
+            unit("curriculum.thresholds", t)?;
+        }
+        unit("curriculum.replay_fraction", self.replay_fraction)?;
+        unit("curriculum.adaptive_start", self.adaptive_start)?;
+        unit("curriculum.raise_above", self.raise_above)?;
+        unit("curriculum.lower_below", self.lower_below)?;
+        if !(self.adaptive_step.is_finite() && self.adaptive_step > 0.0) {
+            return Err(RlError::config(
+                "curriculum.adaptive_step",
+                self.adaptive_step,
+                "must be finite and > 0",
+            ));
+        }
+        if self.lower_below > self.raise_above {
+            return Err(RlError::config(
+                "curriculum.lower_below",
+                self.lower_below,
+                "must not exceed raise_above",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A whole training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seed of the network initialisation, the action noise, the minibatch order and the
+    /// environments' tasks. Default 1.
+    pub seed: u64,
+    /// Environment steps (all environments together). Default 1 200 000.
+    pub total_steps: u64,
+    /// Write a checkpoint every this many iterations (and at the end). Default 10.
+    pub checkpoint_every: usize,
+    /// Frozen SWAE encoder directory; none = the bundled one (`<assets>/swae`).
+    pub encoder: Option<PathBuf>,
+    /// The environment (its `stage` is ignored: the curriculum sets the terrain).
+    pub env: EnvConfig,
+    /// PPO.
+    pub ppo: PpoConfig,
+    /// Curriculum.
+    pub curriculum: CurriculumConfig,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            total_steps: 1_200_000,
+            checkpoint_every: 10,
+            encoder: None,
+            env: EnvConfig::default(),
+            ppo: PpoConfig::default(),
+            curriculum: CurriculumConfig::default(),
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        self.env.validate()?;
+        self.ppo.validate()?;
+        self.curriculum.validate(self.env.curriculum.len())?;
+        if self.total_steps < self.ppo.batch_size() as u64 {
+            return Err(RlError::config(
+                "total_steps",
+                self.total_steps,
+                "must cover at least one rollout (ppo.num_envs * ppo.num_steps)",
+            ));
+        }
+        if self.checkpoint_every == 0 {
+            return Err(RlError::config("checkpoint_every", 0, "must be > 0"));
+        }
+        Ok(())
+    }
+
+    /// Iterations (rollout + update) of the run.
+    pub fn iterations(&self) -> usize {
+        (self.total_steps / self.ppo.batch_size() as u64) as usize
+    }
+
+    /// Parses and validates TOML; `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
+        let cfg: Self = toml::from_str(text).map_err(|e| RlError::ConfigParse {
+            origin: origin.into(),
+            message: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads a TOML file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| RlError::io("reading", path, e))?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The config as TOML.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string_pretty(self).map_err(|e| RlError::ConfigParse {
+            origin: "serialise".into(),
+            message: e.to_string(),
+        })
+    }
+}

@@ -1,0 +1,253 @@
+//! The difficulty curriculum as a small state machine: which terrain weight `w` each
+//! environment drives on, and when to move.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{CurriculumConfig, CurriculumMode};
+
+/// Terrain weights are compared and cached at this resolution.
+pub fn weight_key(w: f32) -> i32 {
+    (w * 1000.0).round() as i32
+}
+
+/// Where the curriculum is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurriculumState {
+    config: CurriculumConfig,
+    /// Stage weights (the paper's `w_k`), easiest first.
+    stage_weights: Vec<f32>,
+    /// Threshold mode: current stage, 1-based.
+    stage: usize,
+    /// Adaptive mode: current weight.
+    weight: f32,
+    /// Outcomes of the latest episodes driven at the current level (true = goal).
+    recent: VecDeque<bool>,
+    /// Level changes so far (part of the environments' reset seeds).
+    changes: usize,
+}
+
+impl CurriculumState {
+    /// The start: stage 1, or `adaptive_start`.
+    pub fn new(config: CurriculumConfig, stage_weights: Vec<f32>) -> Self {
+        let weight = config.adaptive_start;
+        Self {
+            config,
+            stage_weights,
+            stage: 1,
+            weight,
+            recent: VecDeque::new(),
+            changes: 0,
+        }
+    }
+
+    /// The weight of the current level.
+    pub fn weight(&self) -> f32 {
+        match self.config.mode {
+            CurriculumMode::Threshold => self.stage_weights[self.stage - 1],
+            CurriculumMode::Adaptive => self.weight,
+        }
+    }
+
+    /// The current stage (threshold mode), or the hardest stage whose weight the adaptive
+    /// level has reached (at least 1).
+    pub fn stage(&self) -> usize {
+        match self.config.mode {
+            CurriculumMode::Threshold => self.stage,
+            CurriculumMode::Adaptive => self
+                .stage_weights
+                .iter()
+                .take_while(|&&w| weight_key(w) <= weight_key(self.weight))
+                .count()
+                .max(1),
+        }
+    }
+
+    /// Level changes so far.
+    pub fn changes(&self) -> usize {
+        self.changes
+    }
+
+    /// Success rate over the recent window at the current level, if any episode ended.
+    pub fn success_rate(&self) -> Option<f32> {
+        (!self.recent.is_empty())
+            .then(|| self.recent.iter().filter(|&&s| s).count() as f32 / self.recent.len() as f32)
+    }
+
+    /// Records an episode that ended on terrain weight `w`; only the current level's count.
+    pub fn record(&mut self, w: f32, success: bool) {
+        if weight_key(w) != weight_key(self.weight()) {
+            return;
+        }
+        self.recent.push_back(success);
+        while self.recent.len() > self.config.window {
+            self.recent.pop_front();
+        }
+    }
+
+    /// Moves the level if the full window calls for it; returns whether it moved.
+    pub fn update(&mut self) -> bool {
+        if self.recent.len() < self.config.window {
+            return false;
+        }
+        let rate = self.success_rate().unwrap_or(0.0);
+        let moved = match self.config.mode {
+            CurriculumMode::Threshold => {
+                let last = self.stage_weights.len();
+                if self.stage < last && rate >= self.config.thresholds[self.stage - 1] {
+                    self.stage += 1;
+                    true
+                } else {
+                    false
+                }
+            }
+            CurriculumMode::Adaptive => {
+                let lo = self.stage_weights.first().copied().unwrap_or(0.0);
+                let hi = self.stage_weights.last().copied().unwrap_or(1.0);
+                let step = self.config.adaptive_step;
+                let next = if rate > self.config.raise_above {
+                    (self.weight + step).min(hi)
+                } else if rate < self.config.lower_below {
+                    (self.weight - step).max(lo)
+                } else {
+                    self.weight
+                };
+                // Snap to the 1e-3 grid so stage weights are hit exactly.
+                let next = weight_key(next) as f32 / 1000.0;
+                let moved = weight_key(next) != weight_key(self.weight);
+                self.weight = next;
+                moved
+            }
+        };
+        if moved {
+            self.recent.clear();
+            self.changes += 1;
+        }
+        moved
+    }
+
+    /// Terrain weight of each of `num_envs` environments: most at the current level, the
+    /// last `replay_fraction` spread evenly over the easier stages, so the assignment only
+    /// changes with the level.
+    pub fn env_weights(&self, num_envs: usize) -> Vec<f32> {
+        let current = self.weight();
+        let easier: Vec<f32> = self
+            .stage_weights
+            .iter()
+            .copied()
+            .filter(|&w| weight_key(w) < weight_key(current))
+            .collect();
+        let replay = if easier.is_empty() {
+            0
+        } else {
+            ((num_envs as f32 * self.config.replay_fraction).round() as usize).min(num_envs - 1)
+        };
+        (0..num_envs)
+            .map(|i| {
+                if i < num_envs - replay {
+                    current
+                } else {
+                    easier[(i - (num_envs - replay)) % easier.len()]
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg(mode: CurriculumMode) -> CurriculumConfig {
+        CurriculumConfig {
+            mode,
+            window: 4,
+            thresholds: vec![0.75, 0.75, 0.5],
+            replay_fraction: 0.25,
+            ..CurriculumConfig::default()
+        }
+    }
+
+    const W: [f32; 4] = [0.25, 0.5, 0.75, 1.0];
+
+    #[test]
+    fn threshold_mode_promotes_only_on_a_full_window_at_the_current_stage() {
+        let mut c = CurriculumState::new(cfg(CurriculumMode::Threshold), W.to_vec());
+        for _ in 0..3 {
+            c.record(0.25, true);
+        }
+        // Episodes on other levels do not count.
+        c.record(0.5, true);
+        assert!(!c.update(), "3 episodes do not fill a window of 4");
+        c.record(0.25, false);
+        // 3 of 4 = 0.75 >= 0.75.
+        assert!(c.update());
+        assert_eq!((c.stage(), c.weight()), (2, 0.5));
+        assert_eq!(
+            c.success_rate(),
+            None,
+            "the window restarts at the new stage"
+        );
+        for _ in 0..4 {
+            c.record(0.5, false);
+        }
+        assert!(!c.update());
+        assert_eq!(c.stage(), 2);
+    }
+
+    #[test]
+    fn threshold_mode_stays_at_the_last_stage_and_replays_earlier_ones() {
+        let mut c = CurriculumState::new(cfg(CurriculumMode::Threshold), W.to_vec());
+        assert_eq!(
+            c.env_weights(8),
+            vec![0.25; 8],
+            "nothing easier than stage 1"
+        );
+        for stage in 1..=4 {
+            for _ in 0..4 {
+                c.record(c.weight(), true);
+            }
+            assert_eq!(c.update(), stage < 4);
+        }
+        assert_eq!(c.stage(), 4);
+        assert_eq!(
+            c.env_weights(8),
+            vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.25, 0.5]
+        );
+    }
+
+    #[test]
+    fn adaptive_mode_moves_the_weight_both_ways() {
+        let mut c = CurriculumState::new(cfg(CurriculumMode::Adaptive), W.to_vec());
+        for _ in 0..4 {
+            c.record(0.25, true);
+        }
+        assert!(c.update());
+        assert_eq!(weight_key(c.weight()), 300);
+        for _ in 0..4 {
+            c.record(0.3, false);
+        }
+        assert!(c.update());
+        assert_eq!(weight_key(c.weight()), 250);
+        // Never below the first stage.
+        for _ in 0..4 {
+            c.record(0.25, false);
+        }
+        assert!(!c.update());
+        assert_eq!(weight_key(c.weight()), 250);
+        // A middling rate holds.
+        for s in [true, true, false, true] {
+            c.record(0.25, s);
+        }
+        assert!(!c.update());
+        // Climbing all the way reaches stage 4 exactly.
+        for _ in 0..40 {
+            for _ in 0..4 {
+                c.record(c.weight(), true);
+            }
+            c.update();
+        }
+        assert_eq!((weight_key(c.weight()), c.stage()), (1000, 4));
+    }
+}

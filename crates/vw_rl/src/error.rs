@@ -1,0 +1,93 @@
+//! Errors of the RL stack.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while training or running a policy.
+#[derive(Debug, thiserror::Error)]
+pub enum RlError {
+    /// The environment failed (bad config, physics fault, missing terrain file).
+    #[error(transparent)]
+    Env(#[from] vw_env::EnvError),
+    /// A terrain could not be built.
+    #[error(transparent)]
+    Terrain(#[from] vw_terrain::TerrainError),
+    /// The encoder failed to load or run.
+    #[error(transparent)]
+    Learn(#[from] vw_learn::LearnError),
+    /// A config value is out of range.
+    #[error("invalid config `{field}` = {value}: {reason}")]
+    Config {
+        /// Dotted field name.
+        field: String,
+        /// The offending value, printed.
+        value: String,
+        /// What is expected.
+        reason: String,
+    },
+    /// A config file could not be parsed.
+    #[error("cannot parse {origin}: {message}")]
+    ConfigParse {
+        /// File name or "string".
+        origin: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{action} {}: {source}", path.display())]
+    Io {
+        /// What was being done ("reading", "writing", ...).
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A checkpoint or exported policy is missing a part, corrupted or inconsistent.
+    #[error("bad checkpoint {}: {reason}", path.display())]
+    BadCheckpoint {
+        /// The checkpoint directory or file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A tensor operation failed (shape or dtype mismatch inside burn).
+    #[error("tensor error: {0}")]
+    Tensor(String),
+    /// Training diverged (non-finite loss or parameters).
+    #[error("training failed: {0}")]
+    Training(String),
+    /// Bad input to a library call (wrong lengths, NaN).
+    #[error("invalid input: {0}")]
+    InvalidInput(String),
+}
+
+impl RlError {
+    /// A [`RlError::Config`] error.
+    pub fn config(field: &str, value: impl std::fmt::Display, reason: &str) -> Self {
+        Self::Config {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// A [`RlError::Io`] error.
+    pub fn io(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            action,
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A [`RlError::BadCheckpoint`] error.
+    pub fn bad_checkpoint(path: impl Into<PathBuf>, reason: impl Into<String>) -> Self {
+        Self::BadCheckpoint {
+            path: path.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Result alias of this crate.
+pub type Result<T> = std::result::Result<T, RlError>;

@@ -1,0 +1,108 @@
+//! One line of the training log per iteration (cleanrl's TensorBoard scalars).
+
+use serde::{Deserialize, Serialize};
+
+/// Diagnostics of one PPO iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// Iterations completed, from 1.
+    pub iteration: usize,
+    /// Environment steps so far.
+    pub global_step: u64,
+    /// Curriculum stage during the iteration.
+    pub stage: usize,
+    /// Terrain weight of the current level.
+    pub weight: f32,
+    /// Episodes that ended in the iteration (all levels).
+    pub episodes: usize,
+    /// `charts/episodic_return`: mean raw return of those episodes.
+    pub episodic_return: Option<f32>,
+    /// `charts/episodic_length`: their mean length (control steps).
+    pub episode_length: Option<f32>,
+    /// Success rate over the curriculum window at the current level.
+    pub success_rate_window: Option<f32>,
+    /// Success rate of the episodes that ended in the iteration.
+    pub success_rate_iteration: Option<f32>,
+    /// `charts/learning_rate`.
+    pub learning_rate: f64,
+    /// `losses/policy_loss`.
+    pub policy_loss: f32,
+    /// `losses/value_loss`.
+    pub value_loss: f32,
+    /// `losses/entropy`.
+    pub entropy: f32,
+    /// `losses/approx_kl`.
+    pub approx_kl: f32,
+    /// `losses/old_approx_kl`.
+    pub old_approx_kl: f32,
+    /// `losses/clipfrac`.
+    pub clipfrac: f32,
+    /// Mean global gradient norm before clipping.
+    pub grad_norm: f32,
+    /// `losses/explained_variance`.
+    pub explained_variance: f32,
+    /// Mean action standard deviation.
+    pub action_std: f32,
+    /// `charts/SPS`: environment steps per second of wall time (rollout + update).
+    pub sps: f32,
+    /// Seconds of the rollout.
+    pub rollout_s: f64,
+    /// Seconds of the update.
+    pub update_s: f64,
+    /// Training wall time so far (s).
+    pub wall_s: f64,
+}
+
+fn opt(v: Option<f32>) -> String {
+    v.map_or(String::new(), |x| format!("{x:.4}"))
+}
+
+impl IterationRecord {
+    /// CSV header matching [`csv_line`](Self::csv_line).
+    pub const CSV_HEADER: &'static str = "iteration,global_step,stage,w,episodes,\
+charts/episodic_return,charts/episodic_length,success_rate_window,success_rate_iteration,\
+charts/learning_rate,losses/policy_loss,losses/value_loss,losses/entropy,losses/approx_kl,\
+losses/old_approx_kl,losses/clipfrac,grad_norm,losses/explained_variance,action_std,\
+charts/SPS,rollout_s,update_s,wall_s";
+
+    /// One CSV line (no newline).
+    pub fn csv_line(&self) -> String {
+        format!(
+            "{},{},{},{:.3},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
+            self.iteration,
+            self.global_step,
+            self.stage,
+            self.weight,
+            self.episodes,
+            opt(self.episodic_return),
+            opt(self.episode_length),
+            opt(self.success_rate_window),
+            opt(self.success_rate_iteration),
+            self.learning_rate,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.approx_kl,
+            self.old_approx_kl,
+            self.clipfrac,
+            self.grad_norm,
+            self.explained_variance,
+            self.action_std,
+            self.sps,
+            self.rollout_s,
+            self.update_s,
+            self.wall_s
+        )
+    }
+
+    /// The whole log as CSV text.
+    pub fn csv(log: &[Self]) -> String {
+        let mut out = String::from(Self::CSV_HEADER);
+        out.push('\n');
+        for r in log {
+            out.push_str(&r.csv_line());
+            out.push('\n');
+        }
+        out
+    }
+}

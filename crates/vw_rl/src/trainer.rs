@@ -1,0 +1,713 @@
+//! PPO training, top to bottom: rollout on the vector env, GAE, clipped-surrogate epochs,
+//! curriculum, log and checkpoints.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use vw_env::{Action, Observation};
+use vw_learn::FrozenEncoder;
+
+use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
+use crate::config::TrainConfig;
+use crate::curriculum::{CurriculumState, weight_key};
+use crate::envs::{TrainingEnvs, mix_seed};
+use crate::error::{Result, RlError};
+use crate::features::FeatureExtractor;
+use crate::gae::{GaeInput, compute_gae};
+use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss};
+use crate::network::ActorCritic;
+use crate::normalize::{RewardScaler, RunningMeanStd};
+use crate::record::IterationRecord;
+
+/// ChaCha8 stream of the action noise.
+pub const NOISE_STREAM: u64 = 40;
+/// ChaCha8 stream of the minibatch order.
+pub const SHUFFLE_STREAM: u64 = 41;
+/// Action dimensions (speed, steering).
+pub const ACT_DIM: usize = 2;
+const HALF_LN_2PI: f32 = 0.918_938_5;
+
+/// Everything besides weights and optimiser that a resumed run needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// Iterations completed.
+    pub iteration: usize,
+    /// Environment steps taken.
+    pub global_step: u64,
+    /// Episodes finished.
+    pub episodes: u64,
+    /// Observation statistics (used by the exported policy too).
+    pub obs_rms: RunningMeanStd,
+    /// Reward scaling statistics.
+    pub reward_scaler: RewardScaler,
+    /// The curriculum.
+    pub curriculum: CurriculumState,
+    /// Latest episode returns per terrain weight (key: `w * 1000`).
+    pub recent_returns: BTreeMap<i32, VecDeque<f32>>,
+    /// Best mean of a full window of returns per terrain weight (the paper's last row).
+    pub best_mean_return: BTreeMap<i32, f32>,
+    /// Training wall time before this process (s).
+    pub wall_s: f64,
+    /// The log, one record per iteration.
+    pub log: Vec<IterationRecord>,
+}
+
+/// Sums squared gradients over a module's parameters.
+struct GradNorm<'a> {
+    grads: &'a GradientsParams,
+    sum_sq: f64,
+}
+
+impl ModuleVisitor for GradNorm<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        if let Some(g) = self.grads.get::<D>(param.id) {
+            self.sum_sq += f64::from(g.square().sum().into_scalar::<f32>());
+        }
+    }
+}
+
+/// Multiplies every gradient by `scale`.
+struct GradScale<'a> {
+    grads: &'a mut GradientsParams,
+    scale: f32,
+}
+
+impl ModuleVisitor for GradScale<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        if let Some(g) = self.grads.remove::<D>(param.id) {
+            self.grads.register(param.id, g.mul_scalar(self.scale));
+        }
+    }
+}
+
+/// Clips the global gradient norm to `max_norm` (PyTorch's `clip_grad_norm_`); returns the
+/// norm before clipping.
+fn clip_global_norm(model: &ActorCritic, grads: &mut GradientsParams, max_norm: f32) -> f32 {
+    let mut norm = GradNorm { grads, sum_sq: 0.0 };
+    model.visit(&mut norm);
+    let total = norm.sum_sq.sqrt() as f32;
+    let scale = max_norm / (total + 1e-6);
+    if scale < 1.0 {
+        model.visit(&mut GradScale { grads, scale });
+    }
+    total
+}
+
+/// One rollout, `T x N` row-major.
+struct Rollout {
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    log_probs: Vec<f32>,
+    rewards: Vec<f32>,
+    values: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    final_values: Vec<f32>,
+}
+
+/// Per-minibatch diagnostics, averaged over the update.
+#[derive(Debug, Default, Clone, Copy)]
+struct UpdateStats {
+    policy: f64,
+    value: f64,
+    entropy: f64,
+    approx_kl: f64,
+    old_approx_kl: f64,
+    clipfrac: f64,
+    grad_norm: f64,
+    n: usize,
+}
+
+fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
+    let n = v.len();
+    Tensor::from_data(TensorData::new(v, [n]), device)
+}
+
+fn tensor2(v: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(v, [rows, cols]), device)
+}
+
+fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
+    t.try_into_data()
+        .map_err(|e| RlError::Tensor(format!("{e:?}")))?
+        .try_to_vec::<f32>()
+        .map_err(|e| RlError::Tensor(format!("{e:?}")))
+}
+
+fn scalar(t: Tensor<1>) -> Result<f32> {
+    t.try_into_scalar::<f32>()
+        .map_err(|e| RlError::Tensor(format!("{e:?}")))
+}
+
+/// Loads the run's frozen encoder and its weights' checksum.
+pub fn load_encoder(config: &TrainConfig, assets: &Path) -> Result<(Arc<FrozenEncoder>, String)> {
+    let dir = config
+        .encoder
+        .clone()
+        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
+    let (_, manifest) = vw_learn::checkpoint::read_manifest(&dir)?;
+    let encoder = FrozenEncoder::load(&dir)?;
+    Ok((Arc::new(encoder), manifest.weights_fnv1a64))
+}
+
+/// Called after each iteration (and its checkpoint) with the state, whose `log` ends with
+/// the iteration's record (progress bars, live logs).
+pub type IterationHook<'a> = &'a mut dyn FnMut(&TrainerState);
+
+/// The PPO learner and its environments.
+pub struct Trainer {
+    config: TrainConfig,
+    run_dir: PathBuf,
+    features: FeatureExtractor,
+    encoder_sum: String,
+    device: Device,
+    model: Option<ActorCritic>,
+    optim: ModuleOptimizer,
+    envs: TrainingEnvs,
+    next_x: Vec<f32>,
+    ep_return: Vec<f32>,
+    ep_len: Vec<usize>,
+    state: TrainerState,
+    started: Instant,
+}
+
+impl std::fmt::Debug for Trainer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Trainer")
+            .field("run_dir", &self.run_dir)
+            .field("iteration", &self.state.iteration)
+            .field("global_step", &self.state.global_step)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Trainer {
+    /// A fresh run writing to `run_dir`.
+    pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
+        config.validate()?;
+        let (encoder, encoder_sum) = load_encoder(&config, assets)?;
+        let features = FeatureExtractor::new(encoder);
+        let device = Device::default().autodiff();
+        let p = &config.ppo;
+        let model = ActorCritic::new(
+            features.dim(),
+            ACT_DIM,
+            &p.hidden,
+            p.init_log_std,
+            config.seed,
+            &device,
+        );
+        let optim = AdamConfig::new().with_epsilon(p.adam_eps).init();
+        let curriculum = CurriculumState::new(
+            config.curriculum.clone(),
+            config.env.curriculum.weights.clone(),
+        );
+        let state = TrainerState {
+            iteration: 0,
+            global_step: 0,
+            episodes: 0,
+            obs_rms: RunningMeanStd::new(features.dim()),
+            reward_scaler: RewardScaler::new(p.num_envs, p.gamma),
+            curriculum,
+            recent_returns: BTreeMap::new(),
+            best_mean_return: BTreeMap::new(),
+            wall_s: 0.0,
+            log: Vec::new(),
+        };
+        Self::assemble(
+            config,
+            assets,
+            run_dir,
+            features,
+            encoder_sum,
+            device,
+            model,
+            optim,
+            state,
+        )
+    }
+
+    /// Continues the run in `run_dir` from its last checkpoint (same config).
+    pub fn resume(assets: &Path, run_dir: &Path) -> Result<Self> {
+        let dir = find_checkpoint(run_dir).ok_or_else(|| {
+            RlError::bad_checkpoint(
+                run_dir,
+                "no checkpoint to resume from in this run directory",
+            )
+        })?;
+        let device = Device::default().autodiff();
+        let ck = load_checkpoint(&dir, &device)?;
+        let (encoder, encoder_sum) = load_encoder(&ck.config, assets)?;
+        if encoder_sum != ck.manifest.encoder_fnv1a64 {
+            return Err(RlError::bad_checkpoint(
+                &dir,
+                format!(
+                    "trained with encoder {}, but the configured encoder is {encoder_sum}",
+                    ck.manifest.encoder_fnv1a64
+                ),
+            ));
+        }
+        let features = FeatureExtractor::new(encoder);
+        let mut optim = AdamConfig::new()
+            .with_epsilon(ck.config.ppo.adam_eps)
+            .init();
+        if let Some(bytes) = ck.optim {
+            optim = optim
+                .from_bytes(bytes)
+                .map_err(|e| RlError::bad_checkpoint(&dir, format!("optimiser state: {e}")))?;
+        }
+        let state = ck.manifest.state;
+        if state.reward_scaler.returns.len() != ck.config.ppo.num_envs {
+            return Err(RlError::bad_checkpoint(
+                &dir,
+                "reward statistics do not match ppo.num_envs",
+            ));
+        }
+        Self::assemble(
+            ck.config,
+            assets,
+            run_dir,
+            features,
+            encoder_sum,
+            device,
+            ck.model,
+            optim,
+            state,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        config: TrainConfig,
+        assets: &Path,
+        run_dir: &Path,
+        features: FeatureExtractor,
+        encoder_sum: String,
+        device: Device,
+        model: ActorCritic,
+        optim: ModuleOptimizer,
+        state: TrainerState,
+    ) -> Result<Self> {
+        let n = config.ppo.num_envs;
+        let weights = state.curriculum.env_weights(n);
+        let envs = TrainingEnvs::new(&config.env, assets, &weights)?;
+        std::fs::create_dir_all(run_dir).map_err(|e| RlError::io("creating", run_dir, e))?;
+        let mut trainer = Self {
+            config,
+            run_dir: run_dir.to_path_buf(),
+            features,
+            encoder_sum,
+            device,
+            model: Some(model),
+            optim,
+            envs,
+            next_x: Vec::new(),
+            ep_return: vec![0.0; n],
+            ep_len: vec![0; n],
+            state,
+            started: Instant::now(),
+        };
+        trainer.reset_envs()?;
+        Ok(trainer)
+    }
+
+    /// Resets every environment with a seed derived from the run seed, the iteration and
+    /// the curriculum's level changes; unfinished episodes are dropped.
+    fn reset_envs(&mut self) -> Result<()> {
+        let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
+        let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
+        self.next_x = self.observe(&obs, true)?;
+        self.ep_return.iter_mut().for_each(|r| *r = 0.0);
+        self.ep_len.iter_mut().for_each(|l| *l = 0);
+        self.state
+            .reward_scaler
+            .returns
+            .iter_mut()
+            .for_each(|g| *g = 0.0);
+        Ok(())
+    }
+
+    /// Normalised features of `obs`; `update` feeds them to the running statistics first.
+    fn observe(&mut self, obs: &[Observation], update: bool) -> Result<Vec<f32>> {
+        let mut x = self.features.features(obs)?;
+        if self.config.ppo.norm_obs {
+            if update {
+                self.state.obs_rms.update(&x, obs.len());
+            }
+            self.state
+                .obs_rms
+                .normalize(&mut x, self.config.ppo.obs_clip);
+        }
+        Ok(x)
+    }
+
+    fn model(&self) -> Result<&ActorCritic> {
+        self.model
+            .as_ref()
+            .ok_or_else(|| RlError::Training("the network was lost in a failed step".into()))
+    }
+
+    /// The config.
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+
+    /// The state (log, curriculum, statistics).
+    pub fn state(&self) -> &TrainerState {
+        &self.state
+    }
+
+    /// Whether every iteration of the budget is done.
+    pub fn is_done(&self) -> bool {
+        self.state.iteration >= self.config.iterations()
+    }
+
+    /// Runs iterations until the budget is spent, checkpointing every
+    /// `checkpoint_every` iterations and at the end.
+    pub fn run(&mut self, hook: IterationHook<'_>) -> Result<()> {
+        while !self.is_done() {
+            self.iterate()?;
+            if self.state.iteration % self.config.checkpoint_every == 0 || self.is_done() {
+                self.save()?;
+            }
+            hook(&self.state);
+        }
+        Ok(())
+    }
+
+    /// Writes `<run>/checkpoint` now.
+    pub fn save(&self) -> Result<()> {
+        let mut state = self.state.clone();
+        state.wall_s += self.started.elapsed().as_secs_f64();
+        save_checkpoint(
+            &self.run_dir.join(CHECKPOINT_DIR),
+            &self.config,
+            &self.model()?.valid(),
+            Some(&self.optim),
+            &self.encoder_sum,
+            &state,
+        )
+    }
+
+    /// One iteration: rollout, advantages, update, curriculum step. Returns its record.
+    pub fn iterate(&mut self) -> Result<IterationRecord> {
+        let t0 = Instant::now();
+        let p = self.config.ppo.clone();
+        let (n, steps, d) = (p.num_envs, p.num_steps, self.features.dim());
+        let iteration = self.state.iteration;
+        let total_iterations = self.config.iterations();
+        let lr = if p.anneal_lr {
+            let frac = 1.0 - iteration as f64 / total_iterations as f64;
+            p.learning_rate * frac
+        } else {
+            p.learning_rate
+        };
+        let mut noise = ChaCha8Rng::seed_from_u64(mix_seed(self.config.seed, iteration as u64));
+        noise.set_stream(NOISE_STREAM);
+
+        // Rollout with the current policy, on the plain device (no autodiff graph).
+        let net = self.model()?.valid();
+        let plain = self.device.clone().inner();
+        let log_std = to_vec(net.log_std.val())?;
+        let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
+        let lp_const: f32 = log_std.iter().sum::<f32>() + ACT_DIM as f32 * HALF_LN_2PI;
+        let mut ro = Rollout {
+            obs: Vec::with_capacity(steps * n * d),
+            actions: Vec::with_capacity(steps * n * ACT_DIM),
+            log_probs: Vec::with_capacity(steps * n),
+            rewards: Vec::with_capacity(steps * n),
+            values: Vec::with_capacity(steps * n),
+            terminated: Vec::with_capacity(steps * n),
+            truncated: Vec::with_capacity(steps * n),
+            final_values: Vec::with_capacity(steps * n),
+        };
+        let mut finished_returns = Vec::new();
+        let mut finished_lengths = Vec::new();
+        let mut finished_successes = 0usize;
+        for _ in 0..steps {
+            let x = tensor2(self.next_x.clone(), n, d, &plain);
+            let mean = to_vec(net.actor_mean(x.clone()))?;
+            let values = to_vec(net.value(x))?;
+            let mut actions: Vec<Action> = Vec::with_capacity(n);
+            for m in mean.chunks_exact(ACT_DIM) {
+                let mut a = [0.0f32; ACT_DIM];
+                let mut lp = -lp_const;
+                for k in 0..ACT_DIM {
+                    let eps: f32 = StandardNormal.sample(&mut noise);
+                    a[k] = m[k] + std[k] * eps;
+                    lp -= 0.5 * eps * eps;
+                }
+                // The unclipped sample is what the log-probability refers to.
+                ro.actions.extend_from_slice(&a);
+                ro.log_probs.push(lp);
+                actions.push([a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]);
+            }
+            ro.obs.extend_from_slice(&self.next_x);
+            ro.values.extend_from_slice(&values);
+
+            let step = self.envs.vec_mut().step(&actions)?;
+            let mut rewards = step.rewards.clone();
+            let done: Vec<bool> = step
+                .terminated
+                .iter()
+                .zip(&step.truncated)
+                .map(|(a, b)| *a || *b)
+                .collect();
+            // Episode bookkeeping on the raw reward.
+            for i in 0..n {
+                self.ep_return[i] += step.rewards[i];
+                self.ep_len[i] += 1;
+                if done[i] {
+                    let w = self.envs.weights()[i];
+                    let success = step.infos[i].success;
+                    self.state.curriculum.record(w, success);
+                    let window = self.config.curriculum.window;
+                    let recent = self.state.recent_returns.entry(weight_key(w)).or_default();
+                    recent.push_back(self.ep_return[i]);
+                    while recent.len() > window {
+                        recent.pop_front();
+                    }
+                    if recent.len() == window {
+                        let mean = recent.iter().sum::<f32>() / window as f32;
+                        let best = self
+                            .state
+                            .best_mean_return
+                            .entry(weight_key(w))
+                            .or_insert(f32::NEG_INFINITY);
+                        *best = best.max(mean);
+                    }
+                    finished_returns.push(self.ep_return[i]);
+                    finished_lengths.push(self.ep_len[i] as f32);
+                    finished_successes += usize::from(success);
+                    self.state.episodes += 1;
+                    self.ep_return[i] = 0.0;
+                    self.ep_len[i] = 0;
+                }
+            }
+            // Bootstrap values of the truncated episodes' final observations.
+            let mut final_values = vec![0.0f32; n];
+            let trunc: Vec<usize> = (0..n).filter(|&i| step.truncated[i]).collect();
+            if !trunc.is_empty() {
+                let finals: Vec<Observation> = trunc
+                    .iter()
+                    .filter_map(|&i| step.final_obs[i].clone())
+                    .collect();
+                if finals.len() == trunc.len() {
+                    let fx = self.observe(&finals, false)?;
+                    let fv = to_vec(net.value(tensor2(fx, finals.len(), d, &plain)))?;
+                    for (&i, v) in trunc.iter().zip(fv) {
+                        final_values[i] = v;
+                    }
+                }
+            }
+            if p.norm_reward {
+                self.state
+                    .reward_scaler
+                    .scale(&mut rewards, &done, p.reward_clip);
+            }
+            ro.rewards.extend_from_slice(&rewards);
+            ro.terminated.extend_from_slice(&step.terminated);
+            ro.truncated.extend_from_slice(&step.truncated);
+            ro.final_values.extend_from_slice(&final_values);
+            self.next_x = self.observe(&step.obs, true)?;
+        }
+        let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
+        let rollout_s = t0.elapsed().as_secs_f64();
+
+        // Advantages.
+        let (advantages, returns) = compute_gae(&GaeInput {
+            num_envs: n,
+            rewards: &ro.rewards,
+            values: &ro.values,
+            terminated: &ro.terminated,
+            truncated: &ro.truncated,
+            final_values: &ro.final_values,
+            last_values: &last_values,
+            gamma: p.gamma,
+            lambda: p.gae_lambda,
+        });
+        let explained_variance = explained_variance(&ro.values, &returns);
+
+        // Update.
+        let t1 = Instant::now();
+        let stats = self.update(&ro, &advantages, &returns, lr, iteration)?;
+        let update_s = t1.elapsed().as_secs_f64();
+
+        self.state.iteration += 1;
+        self.state.global_step += (n * steps) as u64;
+        let weight = self.state.curriculum.weight();
+        let stage = self.state.curriculum.stage();
+        let success_rate = self.state.curriculum.success_rate();
+        if self.state.curriculum.update() {
+            let weights = self.state.curriculum.env_weights(n);
+            self.envs.set_weights(&weights)?;
+            self.reset_envs()?;
+        }
+        let mean = |v: &[f32]| (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32);
+        let k = stats.n.max(1) as f64;
+        let wall = self.started.elapsed().as_secs_f64() + self.state.wall_s;
+        let record = IterationRecord {
+            iteration: self.state.iteration,
+            global_step: self.state.global_step,
+            stage,
+            weight,
+            episodes: finished_returns.len(),
+            episodic_return: mean(&finished_returns),
+            episode_length: mean(&finished_lengths),
+            success_rate_window: success_rate,
+            success_rate_iteration: (!finished_returns.is_empty())
+                .then(|| finished_successes as f32 / finished_returns.len() as f32),
+            learning_rate: lr,
+            policy_loss: (stats.policy / k) as f32,
+            value_loss: (stats.value / k) as f32,
+            entropy: (stats.entropy / k) as f32,
+            approx_kl: (stats.approx_kl / k) as f32,
+            old_approx_kl: (stats.old_approx_kl / k) as f32,
+            clipfrac: (stats.clipfrac / k) as f32,
+            grad_norm: (stats.grad_norm / k) as f32,
+            explained_variance,
+            action_std: std.iter().sum::<f32>() / std.len() as f32,
+            sps: ((n * steps) as f64 / (rollout_s + update_s)) as f32,
+            rollout_s,
+            update_s,
+            wall_s: wall,
+        };
+        self.state.log.push(record.clone());
+        Ok(record)
+    }
+
+    fn update(
+        &mut self,
+        ro: &Rollout,
+        advantages: &[f32],
+        returns: &[f32],
+        lr: f64,
+        iteration: usize,
+    ) -> Result<UpdateStats> {
+        let p = self.config.ppo.clone();
+        let d = self.features.dim();
+        let batch = p.batch_size();
+        let mb = p.minibatch_size();
+        let coef = LossCoefficients {
+            clip_coef: p.clip_coef,
+            clip_vloss: p.clip_vloss,
+            ent_coef: p.ent_coef,
+            vf_coef: p.vf_coef,
+        };
+        let mut order: Vec<usize> = (0..batch).collect();
+        let mut shuffle = ChaCha8Rng::seed_from_u64(mix_seed(self.config.seed, iteration as u64));
+        shuffle.set_stream(SHUFFLE_STREAM);
+        let mut stats = UpdateStats::default();
+        let device = self.device.clone();
+        'epochs: for _ in 0..p.update_epochs {
+            order.shuffle(&mut shuffle);
+            for idx in order.chunks(mb) {
+                if idx.len() < 2 {
+                    continue;
+                }
+                let m = idx.len();
+                let mut x = Vec::with_capacity(m * d);
+                let mut a = Vec::with_capacity(m * ACT_DIM);
+                let mut adv = Vec::with_capacity(m);
+                for &j in idx {
+                    x.extend_from_slice(&ro.obs[j * d..(j + 1) * d]);
+                    a.extend_from_slice(&ro.actions[j * ACT_DIM..(j + 1) * ACT_DIM]);
+                    adv.push(advantages[j]);
+                }
+                if p.norm_adv {
+                    let mean = adv.iter().sum::<f32>() / m as f32;
+                    // Unbiased std, as torch.std.
+                    let var = adv.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / (m - 1) as f32;
+                    let inv = 1.0 / (var.sqrt() + 1e-8);
+                    adv.iter_mut().for_each(|v| *v = (*v - mean) * inv);
+                }
+                let pick = |src: &[f32]| idx.iter().map(|&j| src[j]).collect::<Vec<f32>>();
+                let model = self.model.take().ok_or_else(|| {
+                    RlError::Training("the network was lost in a failed step".into())
+                })?;
+                let xt = tensor2(x, m, d, &device);
+                let mean = model.actor_mean(xt.clone());
+                let new_values = model.value(xt);
+                let log_std = model.log_std.val();
+                let new_log_prob =
+                    gaussian_log_prob(tensor2(a, m, ACT_DIM, &device), mean, log_std.clone());
+                let out = ppo_loss(
+                    LossInput {
+                        new_log_prob,
+                        old_log_prob: tensor1(pick(&ro.log_probs), &device),
+                        advantages: tensor1(adv, &device),
+                        new_values,
+                        old_values: tensor1(pick(&ro.values), &device),
+                        returns: tensor1(pick(returns), &device),
+                        entropy: gaussian_entropy(log_std),
+                    },
+                    coef,
+                );
+                let total = scalar(out.total.clone())?;
+                if !total.is_finite() {
+                    self.model = Some(model);
+                    return Err(RlError::Training(format!(
+                        "non-finite loss at iteration {iteration}; lower ppo.learning_rate"
+                    )));
+                }
+                let approx_kl = scalar(out.approx_kl)?;
+                stats.policy += f64::from(scalar(out.policy)?);
+                stats.value += f64::from(scalar(out.value)?);
+                stats.entropy += f64::from(scalar(out.entropy)?);
+                stats.approx_kl += f64::from(approx_kl);
+                stats.old_approx_kl += f64::from(scalar(out.old_approx_kl)?);
+                stats.clipfrac += f64::from(scalar(out.clipfrac)?);
+                stats.n += 1;
+                let mut grads = GradientsParams::from_grads(out.total.backward(), &model);
+                stats.grad_norm += f64::from(clip_global_norm(&model, &mut grads, p.max_grad_norm));
+                self.model = Some(self.optim.step(lr, model, grads));
+                if p.target_kl.is_some_and(|t| approx_kl > t) {
+                    break 'epochs;
+                }
+            }
+        }
+        Ok(stats)
+    }
+
+    /// The best mean episode return per curriculum stage seen so far (`None` where no
+    /// full window of episodes was driven at that stage's weight).
+    pub fn best_mean_return_per_stage(&self) -> Vec<Option<f32>> {
+        best_per_stage(&self.state, &self.config)
+    }
+}
+
+/// See [`Trainer::best_mean_return_per_stage`].
+pub fn best_per_stage(state: &TrainerState, config: &TrainConfig) -> Vec<Option<f32>> {
+    config
+        .env
+        .curriculum
+        .weights
+        .iter()
+        .map(|&w| state.best_mean_return.get(&weight_key(w)).copied())
+        .collect()
+}
+
+/// `1 - Var(returns - values) / Var(returns)` (NaN where the returns are constant).
+pub fn explained_variance(values: &[f32], returns: &[f32]) -> f32 {
+    let var = |v: &mut dyn Iterator<Item = f32>| {
+        let xs: Vec<f64> = v.map(f64::from).collect();
+        let mean = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
+        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len().max(1) as f64
+    };
+    let vy = var(&mut returns.iter().copied());
+    if vy == 0.0 {
+        return f32::NAN;
+    }
+    let vr = var(&mut returns.iter().zip(values).map(|(r, v)| r - v));
+    (1.0 - vr / vy) as f32
+}
