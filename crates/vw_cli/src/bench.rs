@@ -22,6 +22,9 @@ pub enum BenchCommand {
     /// RockCrawl-v0: env control steps/s (physics, control, crop, reward) for one env and
     /// for the vector env on all cores.
     Env(crate::bench_env::EnvBenchArgs),
+    /// PPO: update throughput (samples/s through the optimiser), rollout and training
+    /// steps/s, and one policy decision's latency (crop + encoder + MLP, one core).
+    Ppo(crate::bench_ppo::PpoBenchArgs),
 }
 
 #[derive(Debug, Args)]
@@ -53,6 +56,7 @@ pub fn run(cmd: BenchCommand, assets: &Path) -> Result<()> {
     match cmd {
         BenchCommand::Sim(a) => bench_sim(&a, assets),
         BenchCommand::Env(a) => crate::bench_env::run(&a, assets),
+        BenchCommand::Ppo(a) => crate::bench_ppo::run(&a, assets),
     }
 }
 

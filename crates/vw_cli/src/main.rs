@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_env;
+mod bench_ppo;
 mod eval;
 mod reproduce;
 mod sim;

@@ -93,6 +93,17 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_position(done);
+    if let (0, Some(ws)) = (done, &trainer.state().warm_start) {
+        println!(
+            "warm start: cloned the optimistic planner on {} samples ({} of {} noisy teacher \
+             episodes reached the goal); action MSE {:.4} -> {:.4}",
+            ws.samples,
+            ws.teacher_goals,
+            ws.teacher_episodes,
+            ws.first_epoch_mse,
+            ws.last_epoch_mse
+        );
+    }
     let log_path = out.join("train_log.csv");
     trainer.run(&mut |state: &TrainerState| {
         let Some(r) = state.log.last() else { return };

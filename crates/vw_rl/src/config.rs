@@ -272,6 +272,71 @@ impl CurriculumConfig {
     }
 }
 
+/// Optional warm start: behaviour cloning of the optimistic planner before PPO.
+///
+/// Not in the paper (which trains from scratch for days): with a laptop-minutes budget,
+/// PPO spends most of it rediscovering "steer toward the goal". Cloning the planner for a
+/// few seconds gives PPO that skill at once; PPO then learns what the planner lacks (reading
+/// the elevation latent to keep off rocks that roll or trap the vehicle). `samples = 0` is
+/// the paper's from-scratch training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WarmStartConfig {
+    /// Teacher samples collected on the first curriculum level (0 = no warm start).
+    /// Default 8192.
+    pub samples: usize,
+    /// Std of the Gaussian noise added to the executed teacher actions (the labels stay
+    /// clean), so the data covers the states a slightly-off policy visits (DART).
+    /// Default 0.3.
+    pub action_noise: f32,
+    /// Passes over the samples. Default 30.
+    pub epochs: usize,
+    /// Minibatch size. Default 256.
+    pub minibatch: usize,
+    /// Adam learning rate of the cloning. Default 1e-3.
+    pub learning_rate: f64,
+}
+
+impl Default for WarmStartConfig {
+    fn default() -> Self {
+        Self {
+            samples: 8192,
+            action_noise: 0.3,
+            epochs: 30,
+            minibatch: 256,
+            learning_rate: 1e-3,
+        }
+    }
+}
+
+impl WarmStartConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.action_noise.is_finite() && self.action_noise >= 0.0) {
+            return Err(RlError::config(
+                "warm_start.action_noise",
+                self.action_noise,
+                "must be finite and >= 0",
+            ));
+        }
+        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
+            return Err(RlError::config(
+                "warm_start.learning_rate",
+                self.learning_rate,
+                "must be finite and > 0",
+            ));
+        }
+        if self.samples > 0 && (self.epochs == 0 || self.minibatch < 2) {
+            return Err(RlError::config(
+                "warm_start",
+                format!("epochs {}, minibatch {}", self.epochs, self.minibatch),
+                "needs epochs > 0 and minibatch >= 2",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A whole training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -291,6 +356,8 @@ pub struct TrainConfig {
     pub ppo: PpoConfig,
     /// Curriculum.
     pub curriculum: CurriculumConfig,
+    /// Behaviour-cloning warm start.
+    pub warm_start: WarmStartConfig,
 }
 
 impl Default for TrainConfig {
@@ -303,6 +370,7 @@ impl Default for TrainConfig {
             env: EnvConfig::default(),
             ppo: PpoConfig::default(),
             curriculum: CurriculumConfig::default(),
+            warm_start: WarmStartConfig::default(),
         }
     }
 }
@@ -313,6 +381,7 @@ impl TrainConfig {
         self.env.validate()?;
         self.ppo.validate()?;
         self.curriculum.validate(self.env.curriculum.len())?;
+        self.warm_start.validate()?;
         if self.total_steps < self.ppo.batch_size() as u64 {
             return Err(RlError::config(
                 "total_steps",

@@ -10,6 +10,7 @@
 //! - [`gae`]: advantages with time-limit bootstrapping;
 //! - [`normalize`]: running observation and reward statistics;
 //! - [`curriculum`]: stage / weight selection;
+//! - [`warm_start`]: optional behaviour cloning of the optimistic planner;
 //! - [`trainer`]: the loop;
 //! - [`checkpoint`]: atomic save, checked load, resume;
 //! - [`agent`]: the trained policy for evaluation and deployment.
@@ -27,10 +28,11 @@ pub mod network;
 pub mod normalize;
 pub mod record;
 pub mod trainer;
+pub mod warm_start;
 
 pub use agent::{Agent, LearnedPolicy, bundled_policy_dir};
 pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
-pub use config::{CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig};
+pub use config::{CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, WarmStartConfig};
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
 pub use record::IterationRecord;

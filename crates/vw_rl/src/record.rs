@@ -15,6 +15,14 @@ pub struct IterationRecord {
     pub weight: f32,
     /// Episodes that ended in the iteration (all levels).
     pub episodes: usize,
+    /// Of those: reached the goal.
+    pub goals: usize,
+    /// Of those: rolled over (or ended by a physics fault).
+    pub rollovers: usize,
+    /// Of those: left the map.
+    pub off_map: usize,
+    /// Of those: hit the time limit.
+    pub timeouts: usize,
     /// `charts/episodic_return`: mean raw return of those episodes.
     pub episodic_return: Option<f32>,
     /// `charts/episodic_length`: their mean length (control steps).
@@ -59,7 +67,7 @@ fn opt(v: Option<f32>) -> String {
 
 impl IterationRecord {
     /// CSV header matching [`csv_line`](Self::csv_line).
-    pub const CSV_HEADER: &'static str = "iteration,global_step,stage,w,episodes,\
+    pub const CSV_HEADER: &'static str = "iteration,global_step,stage,w,episodes,goals,rollovers,off_map,timeouts,\
 charts/episodic_return,charts/episodic_length,success_rate_window,success_rate_iteration,\
 charts/learning_rate,losses/policy_loss,losses/value_loss,losses/entropy,losses/approx_kl,\
 losses/old_approx_kl,losses/clipfrac,grad_norm,losses/explained_variance,action_std,\
@@ -68,12 +76,16 @@ charts/SPS,rollout_s,update_s,wall_s";
     /// One CSV line (no newline).
     pub fn csv_line(&self) -> String {
         format!(
-            "{},{},{},{:.3},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
+            "{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
             self.iteration,
             self.global_step,
             self.stage,
             self.weight,
             self.episodes,
+            self.goals,
+            self.rollovers,
+            self.off_map,
+            self.timeouts,
             opt(self.episodic_return),
             opt(self.episode_length),
             opt(self.success_rate_window),

@@ -14,7 +14,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Observation};
+use vw_env::{Action, Observation, Termination};
 use vw_learn::FrozenEncoder;
 
 use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
@@ -28,6 +28,7 @@ use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_pr
 use crate::network::ActorCritic;
 use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::record::IterationRecord;
+use crate::warm_start::WarmStartSummary;
 
 /// ChaCha8 stream of the action noise.
 pub const NOISE_STREAM: u64 = 40;
@@ -60,6 +61,9 @@ pub struct TrainerState {
     pub wall_s: f64,
     /// The log, one record per iteration.
     pub log: Vec<IterationRecord>,
+    /// The behaviour-cloning warm start, if the run had one.
+    #[serde(default)]
+    pub warm_start: Option<WarmStartSummary>,
 }
 
 /// Sums squared gradients over a module's parameters.
@@ -133,7 +137,7 @@ fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
     Tensor::from_data(TensorData::new(v, [n]), device)
 }
 
-fn tensor2(v: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
+pub(crate) fn tensor2(v: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
     Tensor::from_data(TensorData::new(v, [rows, cols]), device)
 }
 
@@ -166,14 +170,14 @@ pub type IterationHook<'a> = &'a mut dyn FnMut(&TrainerState);
 
 /// The PPO learner and its environments.
 pub struct Trainer {
-    config: TrainConfig,
+    pub(crate) config: TrainConfig,
     run_dir: PathBuf,
-    features: FeatureExtractor,
+    pub(crate) features: FeatureExtractor,
     encoder_sum: String,
-    device: Device,
+    pub(crate) device: Device,
     model: Option<ActorCritic>,
     optim: ModuleOptimizer,
-    envs: TrainingEnvs,
+    pub(crate) envs: TrainingEnvs,
     next_x: Vec<f32>,
     ep_return: Vec<f32>,
     ep_len: Vec<usize>,
@@ -223,8 +227,9 @@ impl Trainer {
             best_mean_return: BTreeMap::new(),
             wall_s: 0.0,
             log: Vec::new(),
+            warm_start: None,
         };
-        Self::assemble(
+        let mut trainer = Self::assemble(
             config,
             assets,
             run_dir,
@@ -234,7 +239,19 @@ impl Trainer {
             model,
             optim,
             state,
-        )
+        )?;
+        trainer.state.warm_start = trainer.warm_start()?;
+        Ok(trainer)
+    }
+
+    pub(crate) fn take_model(&mut self) -> Result<ActorCritic> {
+        self.model
+            .take()
+            .ok_or_else(|| RlError::Training("the network was lost in a failed step".into()))
+    }
+
+    pub(crate) fn put_model(&mut self, model: ActorCritic) {
+        self.model = Some(model);
     }
 
     /// Continues the run in `run_dir` from its last checkpoint (same config).
@@ -323,7 +340,7 @@ impl Trainer {
 
     /// Resets every environment with a seed derived from the run seed, the iteration and
     /// the curriculum's level changes; unfinished episodes are dropped.
-    fn reset_envs(&mut self) -> Result<()> {
+    pub(crate) fn reset_envs(&mut self) -> Result<()> {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.next_x = self.observe(&obs, true)?;
@@ -338,7 +355,7 @@ impl Trainer {
     }
 
     /// Normalised features of `obs`; `update` feeds them to the running statistics first.
-    fn observe(&mut self, obs: &[Observation], update: bool) -> Result<Vec<f32>> {
+    pub(crate) fn observe(&mut self, obs: &[Observation], update: bool) -> Result<Vec<f32>> {
         let mut x = self.features.features(obs)?;
         if self.config.ppo.norm_obs {
             if update {
@@ -434,6 +451,7 @@ impl Trainer {
         let mut finished_returns = Vec::new();
         let mut finished_lengths = Vec::new();
         let mut finished_successes = 0usize;
+        let mut ends = [0usize; 4];
         for _ in 0..steps {
             let x = tensor2(self.next_x.clone(), n, d, &plain);
             let mean = to_vec(net.actor_mean(x.clone()))?;
@@ -489,6 +507,14 @@ impl Trainer {
                     finished_returns.push(self.ep_return[i]);
                     finished_lengths.push(self.ep_len[i] as f32);
                     finished_successes += usize::from(success);
+                    let end = match &step.infos[i].termination {
+                        Some(Termination::Goal) => 0,
+                        Some(Termination::RolledOver) => 1,
+                        Some(Termination::OffMap) => 2,
+                        _ if step.truncated[i] => 3,
+                        _ => 1,
+                    };
+                    ends[end] += 1;
                     self.state.episodes += 1;
                     self.ep_return[i] = 0.0;
                     self.ep_len[i] = 0;
@@ -562,6 +588,10 @@ impl Trainer {
             stage,
             weight,
             episodes: finished_returns.len(),
+            goals: ends[0],
+            rollovers: ends[1],
+            off_map: ends[2],
+            timeouts: ends[3],
             episodic_return: mean(&finished_returns),
             episode_length: mean(&finished_lengths),
             success_rate_window: success_rate,

@@ -1,0 +1,164 @@
+//! End-to-end training checks on a tiny budget: a smoke run writes a loadable checkpoint,
+//! a resumed run continues from the saved iteration, same seed gives the same run, and
+//! damaged checkpoints give clear errors.
+
+use std::path::{Path, PathBuf};
+
+use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
+use vw_rl::checkpoint::{MANIFEST_FILE, MODEL_FILE};
+use vw_rl::{Agent, PpoConfig, RlError, TrainConfig, Trainer, find_checkpoint, load_checkpoint};
+
+fn assets() -> PathBuf {
+    vw_terrain::asset_dir()
+}
+
+/// 3 iterations of 2 envs x 16 steps on stage 1, a checkpoint every 2.
+fn tiny(seed: u64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        total_steps: 96,
+        checkpoint_every: 2,
+        ppo: PpoConfig {
+            num_envs: 2,
+            num_steps: 16,
+            num_minibatches: 2,
+            update_epochs: 2,
+            ..PpoConfig::default()
+        },
+        ..TrainConfig::default()
+    }
+}
+
+fn no_hook() -> impl FnMut(&vw_rl::TrainerState) {
+    |_| {}
+}
+
+#[test]
+fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::new(tiny(7), &assets(), dir.path()).unwrap();
+    trainer.run(&mut no_hook()).unwrap();
+    let state = trainer.state();
+    assert_eq!(state.iteration, 3);
+    assert_eq!(state.global_step, 96);
+    assert_eq!(state.log.len(), 3);
+    for r in &state.log {
+        assert!(
+            r.policy_loss.is_finite() && r.value_loss.is_finite(),
+            "{r:?}"
+        );
+        assert!(r.approx_kl.is_finite() && r.clipfrac >= 0.0 && r.clipfrac <= 1.0);
+        assert!(r.sps > 0.0);
+    }
+    let ck_dir = find_checkpoint(dir.path()).unwrap();
+    let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
+    assert_eq!(ck.manifest.state.iteration, 3);
+    assert!(ck.optim.is_some());
+    assert_eq!(ck.config, tiny(7));
+
+    let agent = Agent::load(&ck_dir, &assets()).unwrap();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
+    let (obs, _) = env.reset(Some(3), ResetOptions::default()).unwrap();
+    let a = agent.act_batch(&[obs.clone(), obs]).unwrap();
+    assert_eq!(a.len(), 2);
+    assert_eq!(a[0], a[1], "the deployed policy is deterministic");
+    assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
+}
+
+fn params(dir: &Path) -> Vec<f32> {
+    let ck = load_checkpoint(&dir.join("checkpoint"), &Default::default()).unwrap();
+    let bytes = std::fs::read(dir.join("checkpoint").join(MODEL_FILE)).unwrap();
+    assert!(!bytes.is_empty());
+    ck.manifest
+        .state
+        .obs_rms
+        .mean
+        .iter()
+        .map(|&v| v as f32)
+        .collect()
+}
+
+#[test]
+fn same_seed_same_run_and_resume_continues_from_the_saved_iteration() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    for d in [&a, &b] {
+        Trainer::new(tiny(11), &assets(), d.path())
+            .unwrap()
+            .run(&mut no_hook())
+            .unwrap();
+    }
+    let read = |d: &Path| std::fs::read(d.join("checkpoint").join(MODEL_FILE)).unwrap();
+    assert_eq!(read(a.path()), read(b.path()), "same seed, same weights");
+    assert_eq!(params(a.path()), params(b.path()));
+
+    // A run "killed" after its iteration-2 checkpoint: stop it there by hand.
+    let c = tempfile::tempdir().unwrap();
+    let mut t = Trainer::new(tiny(11), &assets(), c.path()).unwrap();
+    t.iterate().unwrap();
+    t.iterate().unwrap();
+    t.save().unwrap();
+    drop(t);
+    let mut resumed = Trainer::resume(&assets(), c.path()).unwrap();
+    assert_eq!(resumed.state().iteration, 2);
+    assert_eq!(resumed.state().global_step, 64);
+    assert_eq!(resumed.state().log.len(), 2);
+    resumed.run(&mut no_hook()).unwrap();
+    assert_eq!(resumed.state().iteration, 3);
+    assert_eq!(resumed.state().log.len(), 3);
+    assert_eq!(resumed.state().log[2].iteration, 3);
+    // The resumed run keeps the optimiser and statistics: its final checkpoint loads.
+    assert!(load_checkpoint(&c.path().join("checkpoint"), &Default::default()).is_ok());
+}
+
+#[test]
+fn corrupted_or_missing_checkpoints_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = Trainer::new(tiny(5), &assets(), dir.path()).unwrap();
+    t.iterate().unwrap();
+    t.save().unwrap();
+    let ck = dir.path().join("checkpoint");
+
+    // Flip a byte of the weights.
+    let model = ck.join(MODEL_FILE);
+    let mut bytes = std::fs::read(&model).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x5a;
+    std::fs::write(&model, &bytes).unwrap();
+    let err = load_checkpoint(&ck, &Default::default()).unwrap_err();
+    assert!(matches!(err, RlError::BadCheckpoint { .. }), "{err}");
+    assert!(err.to_string().contains("corrupted"), "{err}");
+
+    // Truncate it.
+    std::fs::write(&model, &bytes[..mid]).unwrap();
+    let err = Trainer::resume(&assets(), dir.path()).unwrap_err();
+    assert!(err.to_string().contains("truncated"), "{err}");
+
+    // Garbage manifest.
+    std::fs::write(ck.join(MANIFEST_FILE), "{ not json").unwrap();
+    let err = Agent::load(&ck, &assets()).unwrap_err();
+    assert!(matches!(err, RlError::BadCheckpoint { .. }), "{err}");
+
+    // Nothing to resume.
+    let empty = tempfile::tempdir().unwrap();
+    let err = Trainer::resume(&assets(), empty.path()).unwrap_err();
+    assert!(err.to_string().contains("no checkpoint"), "{err}");
+}
+
+#[test]
+fn bad_configs_are_refused_with_the_field_named() {
+    let mut c = tiny(1);
+    c.ppo.learning_rate = f64::NAN;
+    let err = c.validate().unwrap_err().to_string();
+    assert!(err.contains("ppo.learning_rate"), "{err}");
+    let err = TrainConfig::from_toml("[ppo]\nnum_envz = 3\n", "test").unwrap_err();
+    assert!(err.to_string().contains("num_envz"), "{err}");
+    let mut c = tiny(1);
+    c.total_steps = 10;
+    assert!(
+        c.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("total_steps")
+    );
+}
