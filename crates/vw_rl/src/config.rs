@@ -195,10 +195,16 @@ pub struct CurriculumConfig {
     /// original's 10 promotes on luck: with 16 envs, 10 episodes finish within a second).
     pub window: usize,
     /// Threshold mode: success rate that promotes out of stage k (one per stage but the
-    /// last). Default [0.9, 0.9, 0.8] (the original: 1.0, 1.0, 0.8 over 10 episodes; 1.0
-    /// over 50 episodes is rarely met even by a good policy on terrain with unlucky
-    /// starts, so it would stall the curriculum).
+    /// last), measured on the training episodes, i.e. with exploration noise. Default
+    /// [0.8, 0.75, 0.65] (the original: 1.0, 1.0, 0.8 over 10 episodes; over 50 noisy
+    /// episodes even a policy that the deterministic evaluation scores 25/25 rarely passes
+    /// 0.9, which stalls the curriculum).
     pub thresholds: Vec<f32>,
+    /// Threshold mode: also promote after this fraction of the run's iterations spent at
+    /// one stage, so a fixed budget always reaches the last stage (the original trained
+    /// until the thresholds were met, for days). Default 0.2: at most 60 % of the budget
+    /// before stage 4. None = thresholds only.
+    pub max_stage_fraction: Option<f32>,
     /// Fraction of the environments that keep driving on easier levels than the current
     /// one, uniformly drawn, so that the policy does not forget them. Default 0.25.
     pub replay_fraction: f32,
@@ -217,7 +223,8 @@ impl Default for CurriculumConfig {
         Self {
             mode: CurriculumMode::Threshold,
             window: 50,
-            thresholds: vec![0.9, 0.9, 0.8],
+            thresholds: vec![0.8, 0.75, 0.65],
+            max_stage_fraction: Some(0.2),
             replay_fraction: 0.25,
             adaptive_start: 0.25,
             adaptive_step: 0.05,
@@ -251,6 +258,15 @@ impl CurriculumConfig {
             unit("curriculum.thresholds", t)?;
         }
         unit("curriculum.replay_fraction", self.replay_fraction)?;
+        if let Some(f) = self.max_stage_fraction {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return Err(RlError::config(
+                    "curriculum.max_stage_fraction",
+                    f,
+                    "must be in (0, 1]",
+                ));
+            }
+        }
         unit("curriculum.adaptive_start", self.adaptive_start)?;
         unit("curriculum.raise_above", self.raise_above)?;
         unit("curriculum.lower_below", self.lower_below)?;
@@ -344,7 +360,7 @@ pub struct TrainConfig {
     /// Seed of the network initialisation, the action noise, the minibatch order and the
     /// environments' tasks. Default 1.
     pub seed: u64,
-    /// Environment steps (all environments together). Default 1 200 000.
+    /// Environment steps (all environments together). Default 1 000 000.
     pub total_steps: u64,
     /// Write a checkpoint every this many iterations (and at the end). Default 10.
     pub checkpoint_every: usize,
@@ -364,7 +380,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         Self {
             seed: 1,
-            total_steps: 1_200_000,
+            total_steps: 1_000_000,
             checkpoint_every: 10,
             encoder: None,
             env: EnvConfig::default(),

@@ -26,6 +26,9 @@ pub struct CurriculumState {
     recent: VecDeque<bool>,
     /// Level changes so far (part of the environments' reset seeds).
     changes: usize,
+    /// Iterations spent at the current level.
+    #[serde(default)]
+    iterations_at_level: usize,
 }
 
 impl CurriculumState {
@@ -39,6 +42,7 @@ impl CurriculumState {
             weight,
             recent: VecDeque::new(),
             changes: 0,
+            iterations_at_level: 0,
         }
     }
 
@@ -86,8 +90,24 @@ impl CurriculumState {
         }
     }
 
-    /// Moves the level if the full window calls for it; returns whether it moved.
-    pub fn update(&mut self) -> bool {
+    /// Called once per iteration: moves the level if the full window calls for it (or,
+    /// in threshold mode, the stage's share of the `total_iterations` is used up);
+    /// returns whether it moved.
+    pub fn update(&mut self, total_iterations: usize) -> bool {
+        self.iterations_at_level += 1;
+        let out_of_time = self.config.mode == CurriculumMode::Threshold
+            && self.stage < self.stage_weights.len()
+            && self
+                .config
+                .max_stage_fraction
+                .is_some_and(|f| self.iterations_at_level as f32 >= f * total_iterations as f32);
+        if out_of_time {
+            self.stage += 1;
+            self.recent.clear();
+            self.changes += 1;
+            self.iterations_at_level = 0;
+            return true;
+        }
         if self.recent.len() < self.config.window {
             return false;
         }
@@ -123,6 +143,7 @@ impl CurriculumState {
         if moved {
             self.recent.clear();
             self.changes += 1;
+            self.iterations_at_level = 0;
         }
         moved
     }
@@ -164,6 +185,7 @@ mod tests {
             mode,
             window: 4,
             thresholds: vec![0.75, 0.75, 0.5],
+            max_stage_fraction: None,
             replay_fraction: 0.25,
             ..CurriculumConfig::default()
         }
@@ -179,10 +201,10 @@ mod tests {
         }
         // Episodes on other levels do not count.
         c.record(0.5, true);
-        assert!(!c.update(), "3 episodes do not fill a window of 4");
+        assert!(!c.update(1000), "3 episodes do not fill a window of 4");
         c.record(0.25, false);
         // 3 of 4 = 0.75 >= 0.75.
-        assert!(c.update());
+        assert!(c.update(1000));
         assert_eq!((c.stage(), c.weight()), (2, 0.5));
         assert_eq!(
             c.success_rate(),
@@ -192,7 +214,7 @@ mod tests {
         for _ in 0..4 {
             c.record(0.5, false);
         }
-        assert!(!c.update());
+        assert!(!c.update(1000));
         assert_eq!(c.stage(), 2);
     }
 
@@ -208,7 +230,7 @@ mod tests {
             for _ in 0..4 {
                 c.record(c.weight(), true);
             }
-            assert_eq!(c.update(), stage < 4);
+            assert_eq!(c.update(1000), stage < 4);
         }
         assert_eq!(c.stage(), 4);
         assert_eq!(
@@ -218,35 +240,55 @@ mod tests {
     }
 
     #[test]
+    fn threshold_mode_promotes_when_the_stage_budget_is_spent() {
+        let mut c = CurriculumState::new(
+            CurriculumConfig {
+                max_stage_fraction: Some(0.2),
+                ..cfg(CurriculumMode::Threshold)
+            },
+            W.to_vec(),
+        );
+        // 20 % of 10 iterations: promoted on the second update even with no success.
+        c.record(0.25, false);
+        assert!(!c.update(10));
+        assert!(c.update(10));
+        assert_eq!(c.stage(), 2);
+        for _ in 0..6 {
+            c.update(10);
+        }
+        assert_eq!(c.stage(), 4, "and never past the last stage");
+    }
+
+    #[test]
     fn adaptive_mode_moves_the_weight_both_ways() {
         let mut c = CurriculumState::new(cfg(CurriculumMode::Adaptive), W.to_vec());
         for _ in 0..4 {
             c.record(0.25, true);
         }
-        assert!(c.update());
+        assert!(c.update(1000));
         assert_eq!(weight_key(c.weight()), 300);
         for _ in 0..4 {
             c.record(0.3, false);
         }
-        assert!(c.update());
+        assert!(c.update(1000));
         assert_eq!(weight_key(c.weight()), 250);
         // Never below the first stage.
         for _ in 0..4 {
             c.record(0.25, false);
         }
-        assert!(!c.update());
+        assert!(!c.update(1000));
         assert_eq!(weight_key(c.weight()), 250);
         // A middling rate holds.
         for s in [true, true, false, true] {
             c.record(0.25, s);
         }
-        assert!(!c.update());
+        assert!(!c.update(1000));
         // Climbing all the way reaches stage 4 exactly.
         for _ in 0..40 {
             for _ in 0..4 {
                 c.record(c.weight(), true);
             }
-            c.update();
+            c.update(1000);
         }
         assert_eq!((weight_key(c.weight()), c.stage()), (1000, 4));
     }

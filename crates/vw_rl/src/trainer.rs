@@ -574,7 +574,7 @@ impl Trainer {
         let weight = self.state.curriculum.weight();
         let stage = self.state.curriculum.stage();
         let success_rate = self.state.curriculum.success_rate();
-        if self.state.curriculum.update() {
+        if self.state.curriculum.update(total_iterations) {
             let weights = self.state.curriculum.env_weights(n);
             self.envs.set_weights(&weights)?;
             self.reset_envs()?;
