@@ -145,7 +145,10 @@ pub fn kind_of(e: &EnvError) -> Kind {
             vw_sim::SimError::Io { .. } => Kind::Asset,
             vw_sim::SimError::InvalidConfig { .. }
             | vw_sim::SimError::InvalidModel { .. }
-            | vw_sim::SimError::ModelParse { .. } => Kind::Config,
+            | vw_sim::SimError::ModelParse { .. }
+            // A start given in reset options that is not finite or off the map.
+            | vw_sim::SimError::InvalidSpawn { .. } => Kind::Config,
+            vw_sim::SimError::InvalidCommand { .. } => Kind::Action,
             _ => Kind::Base,
         },
         EnvError::NoValidTask { .. } | EnvError::Check(_) => Kind::Base,

@@ -142,3 +142,13 @@ def test_core_rejects_wrong_dtype_without_crashing() -> None:
         core.step(np.zeros((2, 2), dtype=np.float64))
     with pytest.raises(ActionError):
         core.step(np.zeros((2, 3), dtype=np.float32))
+
+
+@pytest.mark.parametrize(
+    "start", [(float("nan"), 0.0, 0.0), (50.0, 0.0, 0.0)], ids=["nan", "off-map"]
+)
+def test_bad_start_in_reset_options(start) -> None:
+    env = vertiwheel.RockCrawlEnv(stage=2)
+    with pytest.raises(ConfigError, match="invalid spawn pose"):
+        env.reset(seed=0, options={"start": start, "goal": (0.0, 0.0)})
+    env.reset(seed=0)  # still usable
