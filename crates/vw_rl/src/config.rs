@@ -258,14 +258,14 @@ impl CurriculumConfig {
             unit("curriculum.thresholds", t)?;
         }
         unit("curriculum.replay_fraction", self.replay_fraction)?;
-        if let Some(f) = self.max_stage_fraction {
-            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
-                return Err(RlError::config(
-                    "curriculum.max_stage_fraction",
-                    f,
-                    "must be in (0, 1]",
-                ));
-            }
+        if let Some(f) = self.max_stage_fraction
+            && !(f.is_finite() && f > 0.0 && f <= 1.0)
+        {
+            return Err(RlError::config(
+                "curriculum.max_stage_fraction",
+                f,
+                "must be in (0, 1]",
+            ));
         }
         unit("curriculum.adaptive_start", self.adaptive_start)?;
         unit("curriculum.raise_above", self.raise_above)?;

@@ -203,7 +203,7 @@ mod tests {
         let want = -0.5 - 2.0 * HALF_LN_2PI - 2.0f32.ln();
         let lp = gaussian_log_prob(a, m, ls.clone())
             .into_data()
-            .to_vec::<f32>()
+            .try_to_vec::<f32>()
             .unwrap();
         assert!((lp[0] - want).abs() < 1e-5, "{lp:?} vs {want}");
         let h = s(gaussian_entropy(ls));

@@ -189,7 +189,7 @@ mod tests {
         assert_eq!(mean.dims(), [3, 2]);
         assert_eq!(net.value(x).dims(), [3]);
         // The 0.01 output gain keeps the first actions near zero.
-        let m = mean.into_data().to_vec::<f32>().unwrap();
+        let m = mean.into_data().try_to_vec::<f32>().unwrap();
         assert!(m.iter().all(|v| v.abs() < 0.1), "{m:?}");
     }
 }

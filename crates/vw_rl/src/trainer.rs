@@ -394,7 +394,12 @@ impl Trainer {
     pub fn run(&mut self, hook: IterationHook<'_>) -> Result<()> {
         while !self.is_done() {
             self.iterate()?;
-            if self.state.iteration % self.config.checkpoint_every == 0 || self.is_done() {
+            if self
+                .state
+                .iteration
+                .is_multiple_of(self.config.checkpoint_every)
+                || self.is_done()
+            {
                 self.save()?;
             }
             hook(&self.state);
@@ -482,6 +487,7 @@ impl Trainer {
                 .map(|(a, b)| *a || *b)
                 .collect();
             // Episode bookkeeping on the raw reward.
+            #[allow(clippy::needless_range_loop)] // i indexes six parallel arrays
             for i in 0..n {
                 self.ep_return[i] += step.rewards[i];
                 self.ep_len[i] += 1;

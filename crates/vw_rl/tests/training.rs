@@ -2,11 +2,16 @@
 //! a resumed run continues from the saved iteration, same seed gives the same run, and
 //! damaged checkpoints give clear errors.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 
 use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
 use vw_rl::checkpoint::{MANIFEST_FILE, MODEL_FILE};
-use vw_rl::{Agent, PpoConfig, RlError, TrainConfig, Trainer, find_checkpoint, load_checkpoint};
+use vw_rl::{
+    Agent, PpoConfig, RlError, TrainConfig, Trainer, WarmStartConfig, find_checkpoint,
+    load_checkpoint,
+};
 
 fn assets() -> PathBuf {
     vw_terrain::asset_dir()
@@ -24,6 +29,12 @@ fn tiny(seed: u64) -> TrainConfig {
             num_minibatches: 2,
             update_epochs: 2,
             ..PpoConfig::default()
+        },
+        warm_start: WarmStartConfig {
+            samples: 32,
+            epochs: 2,
+            minibatch: 16,
+            ..WarmStartConfig::default()
         },
         ..TrainConfig::default()
     }
@@ -65,17 +76,14 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
 }
 
-fn params(dir: &Path) -> Vec<f32> {
+/// Every network parameter and the observation statistics of a run's checkpoint (the
+/// weight files themselves differ between runs: they carry fresh parameter ids).
+fn params(dir: &Path) -> (Vec<f32>, Vec<f64>) {
     let ck = load_checkpoint(&dir.join("checkpoint"), &Default::default()).unwrap();
-    let bytes = std::fs::read(dir.join("checkpoint").join(MODEL_FILE)).unwrap();
-    assert!(!bytes.is_empty());
-    ck.manifest
-        .state
-        .obs_rms
-        .mean
-        .iter()
-        .map(|&v| v as f32)
-        .collect()
+    (
+        vw_learn::model::flat_parameters(&ck.model).unwrap(),
+        ck.manifest.state.obs_rms.mean.clone(),
+    )
 }
 
 #[test]
@@ -88,9 +96,23 @@ fn same_seed_same_run_and_resume_continues_from_the_saved_iteration() {
             .run(&mut no_hook())
             .unwrap();
     }
-    let read = |d: &Path| std::fs::read(d.join("checkpoint").join(MODEL_FILE)).unwrap();
-    assert_eq!(read(a.path()), read(b.path()), "same seed, same weights");
-    assert_eq!(params(a.path()), params(b.path()));
+    let (pa, sa) = params(a.path());
+    assert!(pa.len() > 1000 && pa.iter().all(|v| v.is_finite()));
+    assert_eq!(
+        (pa, sa),
+        params(b.path()),
+        "same seed, same weights and statistics"
+    );
+    let other = tempfile::tempdir().unwrap();
+    Trainer::new(tiny(12), &assets(), other.path())
+        .unwrap()
+        .run(&mut no_hook())
+        .unwrap();
+    assert_ne!(
+        params(a.path()).0,
+        params(other.path()).0,
+        "another seed differs"
+    );
 
     // A run "killed" after its iteration-2 checkpoint: stop it there by hand.
     let c = tempfile::tempdir().unwrap();
