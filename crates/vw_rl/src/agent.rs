@@ -12,7 +12,7 @@ use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
 use crate::normalize::RunningMeanStd;
-use crate::trainer::{ACT_DIM, load_encoder};
+use crate::trainer::{ACT_DIM, load_encoder, to_env_action};
 
 /// Where the bundled trained policy lives inside an asset directory.
 pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
@@ -20,13 +20,14 @@ pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
 }
 
 /// A trained actor ready to drive (deterministic: the Gaussian's mean, clipped to the
-/// action box).
+/// action box and scaled by the run's `ppo.action_scale`).
 #[derive(Debug)]
 pub struct Agent {
     features: FeatureExtractor,
     net: ActorCritic,
     obs_rms: Option<RunningMeanStd>,
     obs_clip: f32,
+    action_scale: [f32; ACT_DIM],
     device: Device,
     dir: PathBuf,
 }
@@ -64,6 +65,7 @@ impl Agent {
             net: ck.model,
             obs_rms: ck.config.ppo.norm_obs.then_some(ck.manifest.state.obs_rms),
             obs_clip: ck.config.ppo.obs_clip,
+            action_scale: ck.config.ppo.action_scale,
             device,
             dir: dir.to_path_buf(),
         })
@@ -94,7 +96,7 @@ impl Agent {
             .map_err(|e| RlError::Tensor(format!("{e:?}")))?;
         Ok(mean
             .chunks_exact(ACT_DIM)
-            .map(|m| [m[0].clamp(-1.0, 1.0), m[1].clamp(-1.0, 1.0)])
+            .map(|m| to_env_action([m[0], m[1]], self.action_scale))
             .collect())
     }
 }

@@ -50,9 +50,17 @@ pub struct PpoConfig {
     pub target_kl: Option<f32>,
     /// Hidden layer widths of the actor and of the critic (tanh). Default [64, 64].
     pub hidden: Vec<usize>,
-    /// Initial log standard deviation of the actions. Default -0.5 (std 0.61; cleanrl: 0,
-    /// which at a +-1 action bound saturates the throttle half the time).
+    /// Initial log standard deviation of the actions. Default -1.2 (std 0.30; cleanrl: 0,
+    /// which at a +-1 action bound saturates the throttle half the time and, on a course
+    /// 1.3 m wide, steers most episodes off the map before anything is learned).
     pub init_log_std: f32,
+    /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
+    /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
+    /// the V4W's top speed (0.84 m/s; the optimistic planner cruises at 30 %). Not in the
+    /// paper, which does not state its speed range; with the full range PPO first learns to
+    /// race across the easy stages and then has to unlearn it on the rough ones, which a
+    /// minutes-long budget does not allow.
+    pub action_scale: [f32; 2],
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
     /// Clip normalised observations to +-this. Default 10.
@@ -83,7 +91,8 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             target_kl: None,
             hidden: vec![64, 64],
-            init_log_std: -0.5,
+            init_log_std: -1.2,
+            action_scale: [0.4, 1.0],
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
@@ -140,6 +149,17 @@ impl PpoConfig {
                 "ppo.init_log_std",
                 self.init_log_std,
                 "must be finite",
+            ));
+        }
+        if self
+            .action_scale
+            .iter()
+            .any(|&a| !(a.is_finite() && a > 0.0 && a <= 1.0))
+        {
+            return Err(RlError::config(
+                "ppo.action_scale",
+                format!("{:?}", self.action_scale),
+                "each must be in (0, 1]",
             ));
         }
         if let Some(kl) = self.target_kl {
@@ -298,8 +318,8 @@ impl CurriculumConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WarmStartConfig {
-    /// Teacher samples collected on the first curriculum level (0 = no warm start).
-    /// Default 8192.
+    /// Teacher samples, collected with the environments spread over every stage
+    /// (0 = no warm start). Default 8192.
     pub samples: usize,
     /// Std of the Gaussian noise added to the executed teacher actions (the labels stay
     /// clean), so the data covers the states a slightly-off policy visits (DART).
@@ -360,7 +380,8 @@ pub struct TrainConfig {
     /// Seed of the network initialisation, the action noise, the minibatch order and the
     /// environments' tasks. Default 1.
     pub seed: u64,
-    /// Environment steps (all environments together). Default 1 000 000.
+    /// Environment steps (all environments together). Default 800 000 (about 15 minutes on
+    /// two cores).
     pub total_steps: u64,
     /// Write a checkpoint every this many iterations (and at the end). Default 10.
     pub checkpoint_every: usize,
@@ -380,7 +401,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         Self {
             seed: 1,
-            total_steps: 1_000_000,
+            total_steps: 800_000,
             checkpoint_every: 10,
             encoder: None,
             env: EnvConfig::default(),

@@ -38,6 +38,14 @@ pub const SHUFFLE_STREAM: u64 = 41;
 pub const ACT_DIM: usize = 2;
 const HALF_LN_2PI: f32 = 0.918_938_5;
 
+/// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
+pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> Action {
+    [
+        a[0].clamp(-1.0, 1.0) * scale[0],
+        a[1].clamp(-1.0, 1.0) * scale[1],
+    ]
+}
+
 /// Everything besides weights and optimiser that a resumed run needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainerState {
@@ -132,7 +140,7 @@ struct UpdateStats {
     n: usize,
 }
 
-fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
+pub(crate) fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
     let n = v.len();
     Tensor::from_data(TensorData::new(v, [n]), device)
 }
@@ -181,7 +189,7 @@ pub struct Trainer {
     next_x: Vec<f32>,
     ep_return: Vec<f32>,
     ep_len: Vec<usize>,
-    state: TrainerState,
+    pub(crate) state: TrainerState,
     started: Instant,
 }
 
@@ -473,7 +481,7 @@ impl Trainer {
                 // The unclipped sample is what the log-probability refers to.
                 ro.actions.extend_from_slice(&a);
                 ro.log_probs.push(lp);
-                actions.push([a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]);
+                actions.push(to_env_action(a, p.action_scale));
             }
             ro.obs.extend_from_slice(&self.next_x);
             ro.values.extend_from_slice(&values);

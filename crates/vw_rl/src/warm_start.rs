@@ -13,7 +13,7 @@ use vw_planners::OptimisticPlanner;
 
 use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
-use crate::trainer::{ACT_DIM, Trainer, tensor2};
+use crate::trainer::{ACT_DIM, Trainer, tensor1, tensor2};
 
 /// ChaCha8 stream of the warm start's action noise and minibatch order.
 pub const WARM_START_STREAM: u64 = 42;
@@ -34,9 +34,11 @@ pub struct WarmStartSummary {
 }
 
 impl Trainer {
-    /// Collects teacher samples on the current environments, fits the actor's mean to the
-    /// teacher's actions, and resets the environments. The observation statistics learn
-    /// from the teacher's data too.
+    /// Collects teacher samples with the environments spread evenly over every curriculum
+    /// stage (so the cloned actor learns to drive whatever the elevation latent says, and
+    /// the observation and reward statistics see every stage), fits the actor's mean to the
+    /// teacher's actions and the critic to the teacher's discounted (scaled) returns, then
+    /// puts the environments back on the curriculum's levels.
     pub(crate) fn warm_start(&mut self) -> Result<Option<WarmStartSummary>> {
         let ws = self.config.warm_start.clone();
         if ws.samples == 0 {
@@ -53,13 +55,23 @@ impl Trainer {
         let mut xs: Vec<f32> = Vec::with_capacity(ws.samples * d);
         let mut ys: Vec<f32> = Vec::with_capacity(ws.samples * ACT_DIM);
         let (mut episodes, mut goals) = (0usize, 0usize);
+        let stage_weights = self.config.env.curriculum.weights.clone();
+        let spread: Vec<f32> = (0..n)
+            .map(|i| stage_weights[i % stage_weights.len()])
+            .collect();
+        self.envs.set_weights(&spread)?;
         let mut obs = self.envs.reset(mix_seed(self.config.seed, u64::MAX - 1))?;
+        let mut rewards: Vec<f32> = Vec::with_capacity(ws.samples);
+        let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
             let x = self.observe(&obs, true)?;
             let mut executed: Vec<Action> = Vec::with_capacity(n);
             for o in &obs {
                 let label = teacher.act(o);
-                ys.extend_from_slice(&label);
+                // The label is in the policy's units (before `action_scale`).
+                let scale = self.config.ppo.action_scale;
+                ys.push((label[0] / scale[0]).clamp(-1.0, 1.0));
+                ys.push((label[1] / scale[1]).clamp(-1.0, 1.0));
                 executed.push([
                     (label[0] + noise.sample(&mut rng)).clamp(-1.0, 1.0),
                     (label[1] + noise.sample(&mut rng)).clamp(-1.0, 1.0),
@@ -67,15 +79,41 @@ impl Trainer {
             }
             xs.extend_from_slice(&x);
             let step = self.envs.vec_mut().step(&executed)?;
-            for (i, info) in step.infos.iter().enumerate() {
-                if step.terminated[i] || step.truncated[i] {
+            let done: Vec<bool> = (0..n)
+                .map(|i| step.terminated[i] || step.truncated[i])
+                .collect();
+            for (info, &d) in step.infos.iter().zip(&done) {
+                if d {
                     episodes += 1;
                     goals += usize::from(info.success);
                 }
             }
+            let mut r = step.rewards.clone();
+            if self.config.ppo.norm_reward {
+                let clip = self.config.ppo.reward_clip;
+                self.state.reward_scaler.scale(&mut r, &done, clip);
+            }
+            rewards.extend_from_slice(&r);
+            dones.extend_from_slice(&done);
             obs = step.obs;
         }
         let rows = ys.len() / ACT_DIM;
+        // Discounted returns-to-go per environment (T x N row-major); the episodes cut by
+        // the end of the collection are bootstrapped with 0, a small bias the PPO
+        // iterations correct.
+        let gamma = self.config.ppo.gamma;
+        let mut targets = vec![0.0f32; rows];
+        for i in 0..n {
+            let mut g = 0.0f32;
+            for t in (0..rows / n).rev() {
+                let k = t * n + i;
+                if dones[k] {
+                    g = 0.0;
+                }
+                g = rewards[k] + gamma * g;
+                targets[k] = g;
+            }
+        }
 
         let device = self.device.clone();
         let mut optim = AdamConfig::new().init();
@@ -88,15 +126,19 @@ impl Trainer {
                 let m = idx.len();
                 let mut x = Vec::with_capacity(m * d);
                 let mut y = Vec::with_capacity(m * ACT_DIM);
+                let mut v = Vec::with_capacity(m);
                 for &j in idx {
                     x.extend_from_slice(&xs[j * d..(j + 1) * d]);
                     y.extend_from_slice(&ys[j * ACT_DIM..(j + 1) * ACT_DIM]);
+                    v.push(targets[j]);
                 }
                 let model = self.take_model()?;
-                let pred = model.actor_mean(tensor2(x, m, d, &device));
-                let loss = (pred - tensor2(y, m, ACT_DIM, &device)).square().mean();
-                let value = loss
-                    .clone()
+                let xt = tensor2(x, m, d, &device);
+                let pred = model.actor_mean(xt.clone());
+                let actor_loss = (pred - tensor2(y, m, ACT_DIM, &device)).square().mean();
+                let critic_loss = (model.value(xt) - tensor1(v, &device)).square().mean();
+                let loss = actor_loss.clone() + critic_loss.mul_scalar(0.5);
+                let value = actor_loss
                     .try_into_scalar::<f32>()
                     .map_err(|e| RlError::Tensor(format!("{e:?}")))?;
                 if !value.is_finite() {
@@ -116,6 +158,8 @@ impl Trainer {
             }
             last = mse;
         }
+        let weights = self.state.curriculum.env_weights(n);
+        self.envs.set_weights(&weights)?;
         self.reset_envs()?;
         Ok(Some(WarmStartSummary {
             samples: rows,
