@@ -6,9 +6,9 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use vw_env::{EnvConfig, Policy};
+use vw_env::EnvConfig;
 use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory, evaluate, write_report};
-use vw_rl::{Agent, LearnedPolicy, bundled_policy_dir};
+use vw_rl::{Agent, LearnedPolicyFactory, bundled_policy_dir};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -38,19 +38,6 @@ pub struct EvalArgs {
     /// `runs/train/checkpoint`); default the bundled one, `<assets>/policy`.
     #[arg(long)]
     policy: Option<PathBuf>,
-}
-
-/// The learned policy: one shared agent, a cheap wrapper per trial.
-pub struct Learned(pub Arc<Agent>);
-
-impl PolicyFactory for Learned {
-    fn name(&self) -> String {
-        "rl".into()
-    }
-
-    fn make(&self) -> Box<dyn Policy> {
-        Box::new(LearnedPolicy::new(self.0.clone()))
-    }
 }
 
 /// Loads the agent in `dir` (default the bundled policy) with a message that says where
@@ -97,7 +84,7 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);
     let learned = if args.approach.iter().any(|a| a.trim() == "rl") {
-        Some(Learned(Arc::new(load_agent(
+        Some(LearnedPolicyFactory(Arc::new(load_agent(
             args.policy.as_deref(),
             assets,
         )?)))

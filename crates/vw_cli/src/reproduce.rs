@@ -15,9 +15,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
 use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory};
-use vw_rl::{Agent, Trainer, find_checkpoint};
+use vw_rl::{Agent, LearnedPolicyFactory, Trainer, find_checkpoint};
 
-use crate::eval::{Learned, run_eval};
+use crate::eval::run_eval;
 use crate::terrain::{RuggedSource, StagesArgs, stages};
 use crate::train::{TrainArgs, config_from, train};
 
@@ -151,10 +151,17 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         args.out.display()
     );
     let t = Instant::now();
-    let policy = train_dir.join(vw_rl::CHECKPOINT_DIR);
+    // The best validated policy (held-out tasks, never the evaluation's), else the last.
+    let best = train_dir.join(vw_rl::BEST_DIR);
+    let policy = if best.join(vw_rl::checkpoint::MANIFEST_FILE).is_file() {
+        best
+    } else {
+        train_dir.join(vw_rl::CHECKPOINT_DIR)
+    };
+    println!("evaluating the policy in {}", policy.display());
     let agent = Agent::load(&policy, assets)
         .with_context(|| format!("loading the trained policy {}", policy.display()))?;
-    let learned = Learned(Arc::new(agent));
+    let learned = LearnedPolicyFactory(Arc::new(agent));
     let optimistic = Optimistic::default();
     let naive = Naive::default();
     let approaches: [&dyn PolicyFactory; 3] = [&learned, &optimistic, &naive];

@@ -106,6 +106,21 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
     }
     let log_path = out.join("train_log.csv");
     trainer.run(&mut |state: &TrainerState| {
+        if let Some(v) = state.validations.last()
+            && v.iteration == state.iteration
+        {
+            bar.println(format!(
+                "validation at iteration {}: goals per stage {:?}, mean return {:.0}{}",
+                v.iteration,
+                v.successes,
+                v.mean_return,
+                if state.best_iteration == Some(v.iteration) {
+                    " (best so far)"
+                } else {
+                    ""
+                }
+            ));
+        }
         let Some(r) = state.log.last() else { return };
         bar.set_position(r.iteration as u64);
         bar.set_message(format!(

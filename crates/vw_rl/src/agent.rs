@@ -71,6 +71,25 @@ impl Agent {
         })
     }
 
+    /// An agent from an in-memory network (validation during training).
+    pub fn from_parts(
+        features: FeatureExtractor,
+        net: ActorCritic,
+        obs_rms: Option<RunningMeanStd>,
+        obs_clip: f32,
+        action_scale: [f32; ACT_DIM],
+    ) -> Self {
+        Self {
+            features,
+            net,
+            obs_rms,
+            obs_clip,
+            action_scale,
+            device: Device::default(),
+            dir: PathBuf::new(),
+        }
+    }
+
     /// The directory it was loaded from.
     pub fn dir(&self) -> &Path {
         &self.dir
@@ -135,5 +154,19 @@ impl Policy for LearnedPolicy {
                 [0.0, 0.0]
             }
         }
+    }
+}
+
+/// Makes a [`LearnedPolicy`] per evaluation trial (all share one agent).
+#[derive(Debug, Clone)]
+pub struct LearnedPolicyFactory(pub Arc<Agent>);
+
+impl vw_eval::PolicyFactory for LearnedPolicyFactory {
+    fn name(&self) -> String {
+        "rl".into()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(LearnedPolicy::new(self.0.clone()))
     }
 }

@@ -373,6 +373,31 @@ impl WarmStartConfig {
     }
 }
 
+/// Periodic validation of the deterministic policy on held-out tasks; the best one is
+/// kept as the run's policy (`<run>/best/`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// Validate every this many iterations (0 = never; the last checkpoint is the policy).
+    /// Default 20.
+    pub every: usize,
+    /// Trials per curriculum stage. Default 10.
+    pub trials: usize,
+    /// Base seed of the validation tasks (distinct from training and from the evaluation's
+    /// 2024). Default 7000.
+    pub seed: u64,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        Self {
+            every: 20,
+            trials: 10,
+            seed: 7000,
+        }
+    }
+}
+
 /// A whole training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -387,7 +412,8 @@ pub struct TrainConfig {
     pub checkpoint_every: usize,
     /// Frozen SWAE encoder directory; none = the bundled one (`<assets>/swae`).
     pub encoder: Option<PathBuf>,
-    /// The environment (its `stage` is ignored: the curriculum sets the terrain).
+    /// The training environment (its `stage` is ignored: the curriculum sets the terrain).
+    /// Default [`default_training_env`].
     pub env: EnvConfig,
     /// PPO.
     pub ppo: PpoConfig,
@@ -395,6 +421,18 @@ pub struct TrainConfig {
     pub curriculum: CurriculumConfig,
     /// Behaviour-cloning warm start.
     pub warm_start: WarmStartConfig,
+    /// Best-policy selection on held-out tasks.
+    pub validation: ValidationConfig,
+}
+
+/// The training environment: the paper's, except that rolling over or leaving the map
+/// costs 1800 instead of 600. With 600, a vehicle stuck behind a rock (10 per step, up to
+/// 150 steps, plus the timeout's 10 d + 100) does better by driving off the map, and PPO
+/// learns exactly that. Evaluation always uses the paper's reward.
+pub fn default_training_env() -> EnvConfig {
+    let mut env = EnvConfig::default();
+    env.reward.failure_penalty = 1800.0;
+    env
 }
 
 impl Default for TrainConfig {
@@ -404,10 +442,11 @@ impl Default for TrainConfig {
             total_steps: 800_000,
             checkpoint_every: 10,
             encoder: None,
-            env: EnvConfig::default(),
+            env: default_training_env(),
             ppo: PpoConfig::default(),
             curriculum: CurriculumConfig::default(),
             warm_start: WarmStartConfig::default(),
+            validation: ValidationConfig::default(),
         }
     }
 }

@@ -30,10 +30,13 @@ pub mod record;
 pub mod trainer;
 pub mod warm_start;
 
-pub use agent::{Agent, LearnedPolicy, bundled_policy_dir};
+pub use agent::{Agent, LearnedPolicy, LearnedPolicyFactory, bundled_policy_dir};
 pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
-pub use config::{CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, WarmStartConfig};
+pub use config::{
+    CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig,
+    default_training_env,
+};
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
 pub use record::IterationRecord;
-pub use trainer::{Trainer, TrainerState, best_per_stage};
+pub use trainer::{BEST_DIR, Trainer, TrainerState, Validation, best_per_stage};

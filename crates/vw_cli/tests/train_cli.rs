@@ -1,0 +1,123 @@
+//! `vw train`, `--resume` and `vw eval --approach rl`, run as a user would, on a tiny
+//! budget.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // test code: a failure is a test failure
+
+mod common;
+
+use common::{stderr, vw};
+
+/// 3 iterations of 2 envs x 16 steps, a checkpoint every 2, a tiny warm start.
+const TINY: &str = r#"
+total_steps = 96
+checkpoint_every = 2
+[ppo]
+num_envs = 2
+num_steps = 16
+num_minibatches = 2
+update_epochs = 2
+[warm_start]
+samples = 32
+epochs = 2
+minibatch = 16
+"#;
+
+#[test]
+fn train_writes_log_curves_checkpoint_and_the_policy_evaluates() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let run = dir.path().join("run");
+    let run_s = run.to_str().unwrap();
+    let out = vw(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for f in ["config.toml", "train_log.csv", "curves.png", "summary.json"] {
+        assert!(run.join(f).is_file(), "{f} missing");
+    }
+    let log = std::fs::read_to_string(run.join("train_log.csv")).unwrap();
+    assert!(log.starts_with("iteration,global_step,stage"));
+    assert_eq!(log.lines().count(), 4, "header + 3 iterations:\n{log}");
+    assert!(log.contains("losses/approx_kl") && log.contains("charts/SPS"));
+    let png = std::fs::read(run.join("curves.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    // A second run into the same directory is refused; --resume of a finished run is a
+    // no-op that keeps the log.
+    let again = vw(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s]);
+    assert!(!again.status.success());
+    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+    let resumed = vw(&["train", "--out", run_s, "--resume"]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+
+    let policy = run.join("checkpoint");
+    let eval_dir = dir.path().join("eval");
+    let out = vw(&[
+        "eval",
+        "--approach",
+        "rl,optimistic",
+        "--policy",
+        policy.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--stages",
+        "1",
+        "--out",
+        eval_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(eval_dir.join("report.json")).unwrap())
+            .unwrap();
+    let results = &json["stages"][0]["results"];
+    assert_eq!(results["rl"]["trials"], 2, "{json}");
+    assert_eq!(results["optimistic"]["trials"], 2);
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let nan = dir.path().join("nan.toml");
+    std::fs::write(&nan, "[ppo]\nlearning_rate = nan\n").unwrap();
+    let out = vw(&[
+        "train",
+        "--config",
+        nan.to_str().unwrap(),
+        "--out",
+        "unused",
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("ppo.learning_rate"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!stderr(&out).contains("panicked"));
+
+    let empty = dir.path().join("empty");
+    let out = vw(&["train", "--out", empty.to_str().unwrap(), "--resume"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
+
+    let out = vw(&[
+        "eval",
+        "--approach",
+        "rl",
+        "--policy",
+        empty.to_str().unwrap(),
+        "--out",
+        dir.path().join("e").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("no trained policy"),
+        "{}",
+        stderr(&out)
+    );
+
+    let out = vw(&["train", "--curriculum", "sideways", "--out", "unused"]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("threshold or adaptive"),
+        "{}",
+        stderr(&out)
+    );
+}
