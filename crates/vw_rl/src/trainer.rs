@@ -431,8 +431,16 @@ impl Trainer {
     /// Runs iterations until the budget is spent, checkpointing every
     /// `checkpoint_every` iterations and at the end.
     pub fn run(&mut self, hook: IterationHook<'_>) -> Result<()> {
+        let every = self.config.validation.every;
+        if every > 0 && self.state.validations.is_empty() {
+            // The starting point (the warm-started policy) is a candidate too.
+            self.validate()?;
+        }
         while !self.is_done() {
             self.iterate()?;
+            if every > 0 && (self.state.iteration.is_multiple_of(every) || self.is_done()) {
+                self.validate()?;
+            }
             if self
                 .state
                 .iteration
