@@ -109,7 +109,8 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         if let Some(v) = state.validations.last()
             && v.iteration == state.iteration
         {
-            bar.println(format!(
+            // println through `suspend`: a hidden bar (no terminal) would drop it.
+            let line = format!(
                 "validation at iteration {}: goals per stage {:?}, mean return {:.0}{}",
                 v.iteration,
                 v.successes,
@@ -119,7 +120,8 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
                 } else {
                     ""
                 }
-            ));
+            );
+            bar.suspend(|| println!("{line}"));
         }
         let Some(r) = state.log.last() else { return };
         bar.set_position(r.iteration as u64);
