@@ -54,6 +54,11 @@ pub struct PpoConfig {
     /// which at a +-1 action bound saturates the throttle half the time and, on a course
     /// 1.3 m wide, steers most episodes off the map before anything is learned).
     pub init_log_std: f32,
+    /// Floor of the log standard deviation. Default -2.3 (std 0.1). Not in cleanrl: on this
+    /// task noise mostly hurts (the course is 1.3 m wide), so PPO shrinks the std steadily;
+    /// unbounded it reached 0.01 within 400k steps, after which tiny mean changes gave
+    /// approx-KL above 1, half the samples clipped, and learning stopped.
+    pub min_log_std: f32,
     /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
     /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
     /// the V4W's top speed (0.84 m/s; the optimistic planner cruises at 30 %). Not in the
@@ -92,6 +97,7 @@ impl Default for PpoConfig {
             target_kl: None,
             hidden: vec![64, 64],
             init_log_std: -1.2,
+            min_log_std: -2.3,
             action_scale: [0.4, 1.0],
             norm_obs: true,
             obs_clip: 10.0,
@@ -143,6 +149,13 @@ impl PpoConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(RlError::config(name, v, "must be finite and >= 0"));
             }
+        }
+        if !(self.min_log_std.is_finite() && self.min_log_std <= self.init_log_std) {
+            return Err(RlError::config(
+                "ppo.min_log_std",
+                self.min_log_std,
+                "must be finite and <= ppo.init_log_std",
+            ));
         }
         if !self.init_log_std.is_finite() {
             return Err(RlError::config(

@@ -547,7 +547,10 @@ impl Trainer {
         // Rollout with the current policy, on the plain device (no autodiff graph).
         let net = self.model()?.valid();
         let plain = self.device.clone().inner();
-        let log_std = to_vec(net.log_std.val())?;
+        let log_std: Vec<f32> = to_vec(net.log_std.val())?
+            .into_iter()
+            .map(|l| l.max(p.min_log_std))
+            .collect();
         let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
         let lp_const: f32 = log_std.iter().sum::<f32>() + ACT_DIM as f32 * HALF_LN_2PI;
         let mut ro = Rollout {
@@ -781,7 +784,7 @@ impl Trainer {
                 let xt = tensor2(x, m, d, &device);
                 let mean = model.actor_mean(xt.clone());
                 let new_values = model.value(xt);
-                let log_std = model.log_std.val();
+                let log_std = model.log_std.val().clamp_min(p.min_log_std);
                 let new_log_prob =
                     gaussian_log_prob(tensor2(a, m, ACT_DIM, &device), mean, log_std.clone());
                 let out = ppo_loss(
