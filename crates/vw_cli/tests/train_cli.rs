@@ -6,7 +6,8 @@ mod common;
 
 use common::{stderr, vw};
 
-/// 3 iterations of 2 envs x 16 steps, a checkpoint every 2, a tiny warm start.
+/// 3 iterations of 2 envs x 16 steps, a checkpoint every 2, a tiny warm start, one
+/// validation trial per stage every 2 iterations.
 const TINY: &str = r#"
 total_steps = 96
 checkpoint_every = 2
@@ -19,6 +20,9 @@ update_epochs = 2
 samples = 32
 epochs = 2
 minibatch = 16
+[validation]
+every = 2
+trials = 1
 "#;
 
 #[test]
@@ -30,7 +34,13 @@ fn train_writes_log_curves_checkpoint_and_the_policy_evaluates() {
     let run_s = run.to_str().unwrap();
     let out = vw(&["train", "--config", cfg.to_str().unwrap(), "--out", run_s]);
     assert!(out.status.success(), "{}", stderr(&out));
-    for f in ["config.toml", "train_log.csv", "curves.png", "summary.json"] {
+    for f in [
+        "config.toml",
+        "train_log.csv",
+        "curves.png",
+        "summary.json",
+        "best/model.bpk",
+    ] {
         assert!(run.join(f).is_file(), "{f} missing");
     }
     let log = std::fs::read_to_string(run.join("train_log.csv")).unwrap();

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
 use vw_rl::checkpoint::{MANIFEST_FILE, MODEL_FILE};
 use vw_rl::{
-    Agent, PpoConfig, RlError, TrainConfig, Trainer, WarmStartConfig, find_checkpoint,
-    load_checkpoint,
+    Agent, PpoConfig, RlError, TrainConfig, Trainer, ValidationConfig, WarmStartConfig,
+    find_checkpoint, load_checkpoint,
 };
 
 fn assets() -> PathBuf {
@@ -35,6 +35,10 @@ fn tiny(seed: u64) -> TrainConfig {
             epochs: 2,
             minibatch: 16,
             ..WarmStartConfig::default()
+        },
+        validation: ValidationConfig {
+            every: 0,
+            ..ValidationConfig::default()
         },
         ..TrainConfig::default()
     }
@@ -183,4 +187,38 @@ fn bad_configs_are_refused_with_the_field_named() {
             .to_string()
             .contains("total_steps")
     );
+}
+
+#[test]
+fn validation_keeps_the_best_policy_on_held_out_tasks() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = tiny(3);
+    config.validation = ValidationConfig {
+        every: 2,
+        trials: 1,
+        seed: 7000,
+    };
+    let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
+    t.run(&mut no_hook()).unwrap();
+    let state = t.state();
+    // At the start, at iteration 2 and at the end (3).
+    let at: Vec<usize> = state.validations.iter().map(|v| v.iteration).collect();
+    assert_eq!(at, vec![0, 2, 3]);
+    assert!(state.validations.iter().all(|v| v.successes.len() == 4));
+    let best = state.best_iteration.unwrap();
+    let best_v = state
+        .validations
+        .iter()
+        .find(|v| v.iteration == best)
+        .unwrap();
+    let total = |v: &vw_rl::Validation| v.successes.iter().sum::<usize>();
+    assert!(state.validations.iter().all(|v| total(v) <= total(best_v)));
+    let agent = Agent::load(&dir.path().join(vw_rl::BEST_DIR), &assets()).unwrap();
+    let ck = load_checkpoint(&dir.path().join(vw_rl::BEST_DIR), &Default::default()).unwrap();
+    assert!(
+        ck.optim.is_none(),
+        "an exported policy carries no optimiser state"
+    );
+    assert_eq!(ck.manifest.state.iteration, best);
+    drop(agent);
 }
