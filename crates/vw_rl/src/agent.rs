@@ -12,7 +12,7 @@ use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
 use crate::normalize::RunningMeanStd;
-use crate::trainer::{ACT_DIM, load_encoder, to_env_action};
+use crate::trainer::{ACT_DIM, load_encoder, to_env_action, to_vec};
 
 /// Where the bundled trained policy lives inside an asset directory.
 pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
@@ -106,13 +106,7 @@ impl Agent {
         }
         let n = obs.len();
         let t = Tensor::<2>::from_data(TensorData::new(x, [n, self.features.dim()]), &self.device);
-        let mean = self
-            .net
-            .actor_mean(t)
-            .try_into_data()
-            .map_err(|e| RlError::Tensor(format!("{e:?}")))?
-            .try_to_vec::<f32>()
-            .map_err(|e| RlError::Tensor(format!("{e:?}")))?;
+        let mean = to_vec(self.net.actor_mean(t))?;
         Ok(mean
             .chunks_exact(ACT_DIM)
             .map(|m| to_env_action([m[0], m[1]], self.action_scale))

@@ -4,7 +4,7 @@
 use burn::tensor::Tensor;
 
 /// `0.5 * ln(2 pi)`.
-const HALF_LN_2PI: f32 = 0.918_938_5;
+pub(crate) const HALF_LN_2PI: f32 = 0.918_938_5;
 
 /// Log-density `[B]` of `actions` `[B, A]` under `N(mean [B, A], exp(log_std [A]))`,
 /// summed over action dimensions.

@@ -24,7 +24,9 @@ use crate::envs::{TrainingEnvs, mix_seed};
 use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::gae::{GaeInput, compute_gae};
-use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss};
+use crate::loss::{
+    HALF_LN_2PI, LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss,
+};
 use crate::network::ActorCritic;
 use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::record::IterationRecord;
@@ -36,7 +38,6 @@ pub const NOISE_STREAM: u64 = 40;
 pub const SHUFFLE_STREAM: u64 = 41;
 /// Action dimensions (speed, steering).
 pub const ACT_DIM: usize = 2;
-const HALF_LN_2PI: f32 = 0.918_938_5;
 
 /// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
 pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> Action {
@@ -176,7 +177,7 @@ pub(crate) fn tensor2(v: Vec<f32>, rows: usize, cols: usize, device: &Device) ->
     Tensor::from_data(TensorData::new(v, [rows, cols]), device)
 }
 
-fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
+pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
     t.try_into_data()
         .map_err(|e| RlError::Tensor(format!("{e:?}")))?
         .try_to_vec::<f32>()
