@@ -138,6 +138,20 @@ fn cell_text(successes: usize, trials: usize, time: Option<f32>, roll: f32, pitc
     format!("{successes}/{trials}, {t}, {roll:.2}/{pitch:.2}")
 }
 
+/// The 95 % Wilson score interval of a binomial proportion (`(0, 1)` for no trials).
+pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
+    if trials == 0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_964;
+    let n = trials as f64;
+    let p = successes as f64 / n;
+    let z2n = Z * Z / n;
+    let centre = (p + z2n / 2.0) / (1.0 + z2n);
+    let half = Z * (p * (1.0 - p) / n + z2n / (4.0 * n)).sqrt() / (1.0 + z2n);
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 /// Table I: successes, mean time of successes, mean |roll|/|pitch| in degrees.
 pub fn markdown(report: &EvalReport) -> String {
     let stages: Vec<usize> = report.config.stages.clone();
@@ -216,6 +230,35 @@ pub fn markdown(report: &EvalReport) -> String {
         let _ = write!(md, " {v} |");
     }
     md.push('\n');
+    let _ = writeln!(
+        md,
+        "\nSuccess rate with its 95 % Wilson interval (how far a rerun on other start/goal \
+         sets may land; two approaches whose intervals overlap are not shown apart):\n"
+    );
+    let _ = write!(md, "| approach |");
+    for s in &stages {
+        let _ = write!(md, " stage {s} |");
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in &stages {
+        let _ = write!(md, "---|");
+    }
+    md.push('\n');
+    for a in &report.approaches {
+        let _ = write!(md, "| {} |", a.name);
+        for s in &a.stages {
+            let (lo, hi) = wilson_interval(s.successes, s.trials);
+            let rate = s.successes as f64 / s.trials.max(1) as f64;
+            let _ = write!(
+                md,
+                " {:.0} % ({:.0}-{:.0} %) |",
+                100.0 * rate,
+                100.0 * lo,
+                100.0 * hi
+            );
+        }
+        md.push('\n');
+    }
     let faults: usize = report
         .approaches
         .iter()
@@ -300,4 +343,23 @@ fn trajectory_figure<'a>(
             });
     }
     fig
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wilson_interval;
+
+    #[test]
+    fn wilson_interval_matches_the_textbook_values() {
+        // 14 of 25: 0.371-0.733 (Wilson 1927; e.g. statsmodels' proportion_confint).
+        let (lo, hi) = wilson_interval(14, 25);
+        assert!(
+            (lo - 0.3707).abs() < 1e-3 && (hi - 0.7333).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        // 25 of 25 is not certainty: the lower end is 0.867.
+        let (lo, hi) = wilson_interval(25, 25);
+        assert!((lo - 0.8668).abs() < 1e-3 && hi == 1.0, "{lo} {hi}");
+        assert_eq!(wilson_interval(0, 0), (0.0, 1.0));
+    }
 }

@@ -8,10 +8,12 @@ use burn::tensor::{Device, Tensor, TensorData};
 use vw_env::{Action, Observation, Policy};
 
 use crate::checkpoint::load_checkpoint;
+use crate::config::PpoConfig;
 use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
 use crate::normalize::RunningMeanStd;
+use crate::prior::ActionPrior;
 use crate::trainer::{ACT_DIM, load_encoder, to_env_action, to_vec};
 
 /// Where the bundled trained policy lives inside an asset directory.
@@ -28,6 +30,7 @@ pub struct Agent {
     obs_rms: Option<RunningMeanStd>,
     obs_clip: f32,
     action_scale: [f32; ACT_DIM],
+    prior: ActionPrior,
     device: Device,
     dir: PathBuf,
 }
@@ -66,25 +69,27 @@ impl Agent {
             obs_rms: ck.config.ppo.norm_obs.then_some(ck.manifest.state.obs_rms),
             obs_clip: ck.config.ppo.obs_clip,
             action_scale: ck.config.ppo.action_scale,
+            prior: ck.config.ppo.action_prior,
             device,
             dir: dir.to_path_buf(),
         })
     }
 
-    /// An agent from an in-memory network (validation during training).
+    /// An agent from an in-memory network (validation during training); clipping, scale
+    /// and prior from `ppo`.
     pub fn from_parts(
         features: FeatureExtractor,
         net: ActorCritic,
         obs_rms: Option<RunningMeanStd>,
-        obs_clip: f32,
-        action_scale: [f32; ACT_DIM],
+        ppo: &PpoConfig,
     ) -> Self {
         Self {
             features,
             net,
             obs_rms,
-            obs_clip,
-            action_scale,
+            obs_clip: ppo.obs_clip,
+            action_scale: ppo.action_scale,
+            prior: ppo.action_prior,
             device: Device::default(),
             dir: PathBuf::new(),
         }
@@ -106,7 +111,9 @@ impl Agent {
         }
         let n = obs.len();
         let t = Tensor::<2>::from_data(TensorData::new(x, [n, self.features.dim()]), &self.device);
-        let mean = to_vec(self.net.actor_mean(t))?;
+        let prior = self.prior.means(obs, self.action_scale);
+        let prior = Tensor::<2>::from_data(TensorData::new(prior, [n, ACT_DIM]), &self.device);
+        let mean = to_vec(self.net.actor_mean(t) + prior)?;
         Ok(mean
             .chunks_exact(ACT_DIM)
             .map(|m| to_env_action([m[0], m[1]], self.action_scale))

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use vw_env::EnvConfig;
 
 use crate::error::{Result, RlError};
+use crate::prior::ActionPrior;
 
 /// PPO hyper-parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,6 +67,9 @@ pub struct PpoConfig {
     /// race across the easy stages and then has to unlearn it on the rough ones, which a
     /// minutes-long budget does not allow.
     pub action_scale: [f32; 2],
+    /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default none
+    /// (the paper's plain actor).
+    pub action_prior: ActionPrior,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
     /// Clip normalised observations to +-this. Default 10.
@@ -99,6 +103,7 @@ impl Default for PpoConfig {
             init_log_std: -1.2,
             min_log_std: -2.3,
             action_scale: [0.4, 1.0],
+            action_prior: ActionPrior::None,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
@@ -394,7 +399,10 @@ pub struct ValidationConfig {
     /// Validate every this many iterations (0 = never; the last checkpoint is the policy).
     /// Default 20.
     pub every: usize,
-    /// Trials per curriculum stage. Default 10.
+    /// Trials per curriculum stage. Default 25: outcomes on stages 3-4 hinge on small
+    /// differences (the optimistic planner's stage-4 successes of 25 went 10, 13, 14, 13, 6
+    /// for cruise speeds 0.28 to 0.32), so with 10 trials the best of 20 validations was
+    /// mostly the luckiest, and did worse on the evaluation tasks.
     pub trials: usize,
     /// Base seed of the validation tasks (distinct from training and from the evaluation's
     /// 2024). Default 7000.
@@ -405,7 +413,7 @@ impl Default for ValidationConfig {
     fn default() -> Self {
         Self {
             every: 20,
-            trials: 10,
+            trials: 25,
             seed: 7000,
         }
     }

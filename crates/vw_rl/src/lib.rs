@@ -9,6 +9,7 @@
 //! - [`loss`]: Gaussian log-probability and the clipped objective;
 //! - [`gae`]: advantages with time-limit bootstrapping;
 //! - [`normalize`]: running observation and reward statistics;
+//! - [`prior`]: the optional fixed controller the actor's output is added to;
 //! - [`curriculum`]: stage / weight selection;
 //! - [`warm_start`]: optional behaviour cloning of the optimistic planner;
 //! - [`trainer`]: the loop;
@@ -26,6 +27,7 @@ pub mod gae;
 pub mod loss;
 pub mod network;
 pub mod normalize;
+pub mod prior;
 pub mod record;
 pub mod trainer;
 pub mod warm_start;
@@ -38,5 +40,6 @@ pub use config::{
 };
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
+pub use prior::ActionPrior;
 pub use record::IterationRecord;
 pub use trainer::{BEST_DIR, Trainer, TrainerState, Validation, best_per_stage};

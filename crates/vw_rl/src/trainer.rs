@@ -147,6 +147,8 @@ fn clip_global_norm(model: &ActorCritic, grads: &mut GradientsParams, max_norm: 
 struct Rollout {
     obs: Vec<f32>,
     actions: Vec<f32>,
+    /// Prior action means `[T * N, ACT_DIM]`, added to the actor's output.
+    priors: Vec<f32>,
     log_probs: Vec<f32>,
     rewards: Vec<f32>,
     values: Vec<f32>,
@@ -216,6 +218,8 @@ pub struct Trainer {
     optim: ModuleOptimizer,
     pub(crate) envs: TrainingEnvs,
     next_x: Vec<f32>,
+    /// Prior action means of the current observations `[num_envs, ACT_DIM]`.
+    next_prior: Vec<f32>,
     ep_return: Vec<f32>,
     ep_len: Vec<usize>,
     pub(crate) state: TrainerState,
@@ -369,6 +373,7 @@ impl Trainer {
             optim,
             envs,
             next_x: Vec::new(),
+            next_prior: Vec::new(),
             ep_return: vec![0.0; n],
             ep_len: vec![0; n],
             state,
@@ -384,6 +389,7 @@ impl Trainer {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.next_x = self.observe(&obs, true)?;
+        self.next_prior = self.prior(&obs);
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
         self.ep_len.iter_mut().for_each(|l| *l = 0);
         self.state
@@ -406,6 +412,12 @@ impl Trainer {
                 .normalize(&mut x, self.config.ppo.obs_clip);
         }
         Ok(x)
+    }
+
+    /// Prior action means of `obs` (see [`ActionPrior`]).
+    pub(crate) fn prior(&self, obs: &[Observation]) -> Vec<f32> {
+        let p = &self.config.ppo;
+        p.action_prior.means(obs, p.action_scale)
     }
 
     fn model(&self) -> Result<&ActorCritic> {
@@ -476,8 +488,7 @@ impl Trainer {
             self.features.clone(),
             net.clone(),
             self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
-            self.config.ppo.obs_clip,
-            self.config.ppo.action_scale,
+            &self.config.ppo,
         );
         let factory = crate::agent::LearnedPolicyFactory(Arc::new(agent));
         let (report, _) = vw_eval::evaluate(&eval, &[&factory], &self.assets, &|| {})
@@ -557,6 +568,7 @@ impl Trainer {
         let mut ro = Rollout {
             obs: Vec::with_capacity(steps * n * d),
             actions: Vec::with_capacity(steps * n * ACT_DIM),
+            priors: Vec::with_capacity(steps * n * ACT_DIM),
             log_probs: Vec::with_capacity(steps * n),
             rewards: Vec::with_capacity(steps * n),
             values: Vec::with_capacity(steps * n),
@@ -570,7 +582,8 @@ impl Trainer {
         let mut ends = [0usize; 4];
         for _ in 0..steps {
             let x = tensor2(self.next_x.clone(), n, d, &plain);
-            let mean = to_vec(net.actor_mean(x.clone()))?;
+            let prior = tensor2(self.next_prior.clone(), n, ACT_DIM, &plain);
+            let mean = to_vec(net.actor_mean(x.clone()) + prior)?;
             let values = to_vec(net.value(x))?;
             let mut actions: Vec<Action> = Vec::with_capacity(n);
             for m in mean.chunks_exact(ACT_DIM) {
@@ -587,6 +600,7 @@ impl Trainer {
                 actions.push(to_env_action(a, p.action_scale));
             }
             ro.obs.extend_from_slice(&self.next_x);
+            ro.priors.extend_from_slice(&self.next_prior);
             ro.values.extend_from_slice(&values);
 
             let step = self.envs.vec_mut().step(&actions)?;
@@ -663,6 +677,7 @@ impl Trainer {
             ro.truncated.extend_from_slice(&step.truncated);
             ro.final_values.extend_from_slice(&final_values);
             self.next_x = self.observe(&step.obs, true)?;
+            self.next_prior = self.prior(&step.obs);
         }
         let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
         let rollout_s = t0.elapsed().as_secs_f64();
@@ -765,10 +780,12 @@ impl Trainer {
                 let m = idx.len();
                 let mut x = Vec::with_capacity(m * d);
                 let mut a = Vec::with_capacity(m * ACT_DIM);
+                let mut prior = Vec::with_capacity(m * ACT_DIM);
                 let mut adv = Vec::with_capacity(m);
                 for &j in idx {
                     x.extend_from_slice(&ro.obs[j * d..(j + 1) * d]);
                     a.extend_from_slice(&ro.actions[j * ACT_DIM..(j + 1) * ACT_DIM]);
+                    prior.extend_from_slice(&ro.priors[j * ACT_DIM..(j + 1) * ACT_DIM]);
                     adv.push(advantages[j]);
                 }
                 if p.norm_adv {
@@ -783,7 +800,7 @@ impl Trainer {
                     RlError::Training("the network was lost in a failed step".into())
                 })?;
                 let xt = tensor2(x, m, d, &device);
-                let mean = model.actor_mean(xt.clone());
+                let mean = model.actor_mean(xt.clone()) + tensor2(prior, m, ACT_DIM, &device);
                 let new_values = model.value(xt);
                 let log_std = model.log_std.val().clamp_min(p.min_log_std);
                 let new_log_prob =

@@ -65,13 +65,15 @@ impl Trainer {
         let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
             let x = self.observe(&obs, true)?;
+            let prior = self.prior(&obs);
             let mut executed: Vec<Action> = Vec::with_capacity(n);
-            for o in &obs {
+            for (o, p) in obs.iter().zip(prior.chunks_exact(ACT_DIM)) {
                 let label = teacher.act(o);
-                // The label is in the policy's units (before `action_scale`).
+                // The label is the actor's output: in the policy's units (before
+                // `action_scale`), less the prior's mean (zero with the optimistic prior).
                 let scale = self.config.ppo.action_scale;
-                ys.push((label[0] / scale[0]).clamp(-1.0, 1.0));
-                ys.push((label[1] / scale[1]).clamp(-1.0, 1.0));
+                ys.push((label[0] / scale[0]).clamp(-1.0, 1.0) - p[0]);
+                ys.push((label[1] / scale[1]).clamp(-1.0, 1.0) - p[1]);
                 executed.push([
                     (label[0] + noise.sample(&mut rng)).clamp(-1.0, 1.0),
                     (label[1] + noise.sample(&mut rng)).clamp(-1.0, 1.0),

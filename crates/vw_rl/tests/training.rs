@@ -222,3 +222,32 @@ fn validation_keeps_the_best_policy_on_held_out_tasks() {
     assert_eq!(ck.manifest.state.iteration, best);
     drop(agent);
 }
+
+#[test]
+fn untrained_residual_agent_is_the_optimistic_planner() {
+    use vw_env::Policy;
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = tiny(5);
+    config.warm_start.samples = 0;
+    config.ppo.action_prior = vw_rl::ActionPrior::Optimistic;
+    let t = Trainer::new(config, &assets(), dir.path()).unwrap();
+    t.save().unwrap();
+    let agent = Agent::load(&find_checkpoint(dir.path()).unwrap(), &assets()).unwrap();
+    let mut planner = vw_planners::OptimisticPlanner::default();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(3), &assets()).unwrap();
+    let (mut obs, _) = env.reset(Some(11), ResetOptions::default()).unwrap();
+    for _ in 0..40 {
+        let a = agent.act_batch(std::slice::from_ref(&obs)).unwrap()[0];
+        let b = planner.act(&obs);
+        // The actor's output layer starts at gain 0.01: a residual of about 1 % of the range.
+        assert!(
+            (a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.05,
+            "{a:?} vs {b:?}"
+        );
+        let step = env.step(a).unwrap();
+        if step.terminated || step.truncated {
+            break;
+        }
+        obs = step.obs;
+    }
+}

@@ -42,7 +42,12 @@ pub struct CropConfig {
     pub size: usize,
     /// Cell spacing (m). Default 0.02, so the crop covers 1.28 m x 1.28 m.
     pub cell_size: f32,
-    /// Value of cells off the map. Default `Height(0.0)`: the floor of generated courses.
+    /// Value of cells off the map. Default `Height(-0.5)`: half a metre below the
+    /// generated courses' floor, so the course's edge reads as a drop, which is what it is
+    /// (driving past it ends the episode), and an unmapped cell on a robot's elevation map
+    /// reads as unsafe. With the floor's own height (0) the edge of the 1.3 m wide course
+    /// looked like flat ground between rocks, and about 30 % of the stage 3-4 episodes
+    /// ended off the map with nothing in the observation to warn of it.
     pub off_map: OffMap,
 }
 
@@ -51,7 +56,7 @@ impl Default for CropConfig {
         Self {
             size: 64,
             cell_size: 0.02,
-            off_map: OffMap::Height(0.0),
+            off_map: OffMap::Height(-0.5),
         }
     }
 }
