@@ -67,8 +67,11 @@ pub struct PpoConfig {
     /// race across the easy stages and then has to unlearn it on the rough ones, which a
     /// minutes-long budget does not allow.
     pub action_scale: [f32; 2],
-    /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default none
-    /// (the paper's plain actor).
+    /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default the
+    /// optimistic planner (residual policy learning; not in the paper, whose actor starts
+    /// from nothing): PPO then starts from the planner exactly and learns the corrections.
+    /// The behaviour-cloned warm start without a prior measured worse than the planner it
+    /// copied on stages 3-4 (25/22/16/9 against 25/23/19/14). `none` is the paper's actor.
     pub action_prior: ActionPrior,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
@@ -103,7 +106,7 @@ impl Default for PpoConfig {
             init_log_std: -1.2,
             min_log_std: -2.3,
             action_scale: [0.4, 1.0],
-            action_prior: ActionPrior::None,
+            action_prior: ActionPrior::Optimistic,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
