@@ -152,6 +152,19 @@ pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
     ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
+/// The header row and rule of a table with one column per stage.
+fn table_header(md: &mut String, stages: &[usize]) {
+    let _ = write!(md, "| approach |");
+    for s in stages {
+        let _ = write!(md, " stage {s} |");
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in stages {
+        let _ = write!(md, "---|");
+    }
+    md.push('\n');
+}
+
 /// Table I: successes, mean time of successes, mean |roll|/|pitch| in degrees.
 pub fn markdown(report: &EvalReport) -> String {
     let stages: Vec<usize> = report.config.stages.clone();
@@ -164,15 +177,7 @@ pub fn markdown(report: &EvalReport) -> String {
          *paper* are the paper's own numbers.\n",
         report.config.trials, report.config.seed
     );
-    let _ = write!(md, "| approach |");
-    for s in &stages {
-        let _ = write!(md, " stage {s} |");
-    }
-    let _ = write!(md, "\n|---|");
-    for _ in &stages {
-        let _ = write!(md, "---|");
-    }
-    md.push('\n');
+    table_header(&mut md, &stages);
     for a in &report.approaches {
         let _ = write!(md, "| {} |", a.name);
         for s in &a.stages {
@@ -235,15 +240,7 @@ pub fn markdown(report: &EvalReport) -> String {
         "\nSuccess rate with its 95 % Wilson interval (how far a rerun on other start/goal \
          sets may land; two approaches whose intervals overlap are not shown apart):\n"
     );
-    let _ = write!(md, "| approach |");
-    for s in &stages {
-        let _ = write!(md, " stage {s} |");
-    }
-    let _ = write!(md, "\n|---|");
-    for _ in &stages {
-        let _ = write!(md, "---|");
-    }
-    md.push('\n');
+    table_header(&mut md, &stages);
     for a in &report.approaches {
         let _ = write!(md, "| {} |", a.name);
         for s in &a.stages {
