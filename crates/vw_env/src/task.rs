@@ -28,7 +28,9 @@ pub struct TaskConfig {
     pub max_start_roughness: f32,
     /// Footprint checked at the start, `[length, width]` (m). Default `[0.45, 0.3]`.
     pub footprint: [f32; 2],
-    /// Rejection-sampling budget. Default 2000.
+    /// Rejection-sampling budget. Default 20 000: on the scan-patch terrain at stage 4
+    /// about 1 candidate in 400 passes, so 2000 left 1 seed in 100 without a task (a reset
+    /// error); a seed whose task is found sooner gets the same task either way.
     pub max_attempts: usize,
 }
 
@@ -42,7 +44,7 @@ impl Default for TaskConfig {
             max_start_tilt_deg: 25.0,
             max_start_roughness: 0.10,
             footprint: [0.45, 0.3],
-            max_attempts: 2000,
+            max_attempts: 20_000,
         }
     }
 }

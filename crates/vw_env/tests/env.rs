@@ -32,6 +32,22 @@ fn env_checker_passes_on_scan_terrain() {
     check_env(&mut e, 5, 8).unwrap();
 }
 
+/// Regression: with a 2000-candidate budget these seeds found no start smooth enough on
+/// the stage-4 scan patches (the Python env checker's unseeded reset hit one, 1 in 100).
+#[test]
+fn scan_patches_stage4_seeds_that_ran_out_of_candidates_now_reset() {
+    let cfg = EnvConfig {
+        stage: 4,
+        terrain: TerrainChoice::ScanPatches,
+        ..EnvConfig::default()
+    };
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    for seed in [125, 194, 274] {
+        e.reset(Some(seed), ResetOptions::default())
+            .unwrap_or_else(|err| panic!("seed {seed}: {err}"));
+    }
+}
+
 #[test]
 fn standing_still_times_out_at_t_with_the_paper_penalty() {
     let mut e = env(1);
