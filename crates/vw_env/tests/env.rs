@@ -21,14 +21,19 @@ fn env_checker_passes_on_every_stage() {
     }
 }
 
-#[test]
-fn env_checker_passes_on_scan_terrain() {
+/// The env on the scan-patch terrain at `stage`.
+fn scan_patches_env(stage: usize) -> RockCrawlEnv {
     let cfg = EnvConfig {
-        stage: 4,
+        stage,
         terrain: TerrainChoice::ScanPatches,
         ..EnvConfig::default()
     };
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    RockCrawlEnv::new(cfg, &asset_dir()).unwrap()
+}
+
+#[test]
+fn env_checker_passes_on_scan_terrain() {
+    let mut e = scan_patches_env(4);
     check_env(&mut e, 5, 8).unwrap();
 }
 
@@ -36,12 +41,7 @@ fn env_checker_passes_on_scan_terrain() {
 /// the stage-4 scan patches (the Python env checker's unseeded reset hit one, 1 in 100).
 #[test]
 fn scan_patches_stage4_seeds_that_ran_out_of_candidates_now_reset() {
-    let cfg = EnvConfig {
-        stage: 4,
-        terrain: TerrainChoice::ScanPatches,
-        ..EnvConfig::default()
-    };
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    let mut e = scan_patches_env(4);
     for seed in [125, 194, 274] {
         e.reset(Some(seed), ResetOptions::default())
             .unwrap_or_else(|err| panic!("seed {seed}: {err}"));
