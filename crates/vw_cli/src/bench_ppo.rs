@@ -98,6 +98,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
     let (crop_us, policy_us) = pool.install(|| -> Result<(f64, f64)> {
         let mut crop_t = Vec::with_capacity(args.decisions);
         let mut pol_t = Vec::with_capacity(args.decisions);
+        let mut priors = agent.prior_bank(1);
         let mut buf = vec![0.0f32; sampler.len()];
         for k in 0..args.decisions.max(1) {
             let pose = Pose2 {
@@ -109,7 +110,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
             sampler.sample_into(&terrain, pose, 0.0, &mut buf)?;
             crop_t.push(t.elapsed().as_secs_f64() * 1e6);
             let t = Instant::now();
-            let a = agent.act_batch(std::slice::from_ref(&obs))?;
+            let a = agent.act_batch(std::slice::from_ref(&obs), &mut priors)?;
             pol_t.push(t.elapsed().as_secs_f64() * 1e6);
             std::hint::black_box(a);
         }

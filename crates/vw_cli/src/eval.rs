@@ -7,12 +7,16 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vw_env::EnvConfig;
-use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory, evaluate, write_report};
+use vw_eval::{
+    EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
+};
 use vw_rl::{Agent, LearnedPolicyFactory, bundled_policy_dir};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// Approaches, comma-separated: optimistic, naive, rl (the bundled policy).
+    /// Approaches, comma-separated: optimistic, naive, rl (the bundled policy), and
+    /// optimistic_recovery (not in the paper: the optimistic planner with stuck recovery,
+    /// the learned agent's action prior).
     #[arg(long, value_delimiter = ',', default_value = "optimistic,naive")]
     approach: Vec<String>,
     /// Output directory for report.md/csv/json, trials.json and plots/.
@@ -30,8 +34,9 @@ pub struct EvalArgs {
     /// Environment config (TOML); default the paper's.
     #[arg(long)]
     env_config: Option<PathBuf>,
-    /// Baseline parameters (TOML with `[optimistic]` and/or `[naive]` tables); default
-    /// the documented defaults of `OptimisticConfig` / `NaiveConfig`.
+    /// Baseline parameters (TOML with `[optimistic]`, `[naive]` and/or `[recovery]`
+    /// tables); default the documented defaults of `OptimisticConfig` / `NaiveConfig` /
+    /// `RecoveryConfig`.
     #[arg(long)]
     planner_config: Option<PathBuf>,
     /// The policy `rl` means: a checkpoint or exported policy directory (e.g.
@@ -60,6 +65,7 @@ pub fn load_agent(dir: Option<&Path>, assets: &Path) -> Result<Agent> {
 struct PlannerConfig {
     optimistic: vw_planners::OptimisticConfig,
     naive: vw_planners::NaiveConfig,
+    recovery: vw_planners::RecoveryConfig,
 }
 
 pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
@@ -83,6 +89,7 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     };
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);
+    let recovering = OptimisticRecovery(planners.optimistic, planners.recovery);
     let learned = if args.approach.iter().any(|a| a.trim() == "rl") {
         Some(LearnedPolicyFactory(Arc::new(load_agent(
             args.policy.as_deref(),
@@ -96,12 +103,15 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
         match name.trim() {
             "optimistic" => approaches.push(&optimistic),
             "naive" => approaches.push(&naive),
+            "optimistic_recovery" => approaches.push(&recovering),
             "rl" => {
                 if let Some(l) = &learned {
                     approaches.push(l);
                 }
             }
-            other => bail!("unknown approach `{other}`: use optimistic, naive or rl"),
+            other => bail!(
+                "unknown approach `{other}`: use optimistic, naive, rl or optimistic_recovery"
+            ),
         }
     }
     run_eval(&config, &approaches, assets, &args.out)

@@ -95,8 +95,9 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
     bar.set_position(done);
     if let (0, Some(ws)) = (done, &trainer.state().warm_start) {
         println!(
-            "warm start: cloned the optimistic planner on {} samples ({} of {} noisy teacher \
-             episodes reached the goal); action MSE {:.4} -> {:.4}",
+            "warm start: {} as teacher on {} samples ({} of {} noisy teacher episodes \
+             reached the goal); actor MSE {:.4} -> {:.4} (0 when the teacher is the prior)",
+            ws.teacher,
             ws.samples,
             ws.teacher_goals,
             ws.teacher_episodes,

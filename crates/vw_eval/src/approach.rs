@@ -1,7 +1,9 @@
 //! The drivers under evaluation, and how to make a fresh one per trial.
 
 use vw_env::Policy;
-use vw_planners::{NaiveConfig, NaivePlanner, OptimisticConfig, OptimisticPlanner};
+use vw_planners::{
+    NaiveConfig, NaivePlanner, OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig,
+};
 
 /// Makes a fresh policy for each trial (trials run in parallel, each with its own).
 pub trait PolicyFactory: Sync {
@@ -36,5 +38,21 @@ impl PolicyFactory for Naive {
 
     fn make(&self) -> Box<dyn Policy> {
         Box::new(NaivePlanner::new(self.0))
+    }
+}
+
+/// Not one of the paper's baselines: the optimistic planner with stuck recovery
+/// ([`Recovering`]), the learned agent's default action prior, so that reports can show
+/// what the learning adds to it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OptimisticRecovery(pub OptimisticConfig, pub RecoveryConfig);
+
+impl PolicyFactory for OptimisticRecovery {
+    fn name(&self) -> String {
+        "optimistic_recovery".into()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(Recovering::new(OptimisticPlanner::new(self.0), self.1))
     }
 }

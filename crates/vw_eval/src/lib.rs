@@ -9,7 +9,7 @@ mod paper;
 mod report;
 mod trial;
 
-pub use approach::{Naive, Optimistic, PolicyFactory};
+pub use approach::{Naive, Optimistic, OptimisticRecovery, PolicyFactory};
 pub use error::{EvalError, Result};
 pub use evaluate::{ApproachResult, EvalConfig, EvalReport, StageResult, evaluate};
 pub use paper::{PAPER_BEST_REWARD, PAPER_TABLE, PaperCell, paper_cell};

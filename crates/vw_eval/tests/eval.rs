@@ -2,7 +2,9 @@
 #![allow(clippy::unwrap_used)] // test helpers
 
 use vw_env::EnvConfig;
-use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory, evaluate, write_report};
+use vw_eval::{
+    EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
+};
 use vw_terrain::{Curriculum, asset_dir};
 
 /// Stage 1 of a one-stage curriculum with weight 0: the flat map `I_0`.
@@ -103,4 +105,31 @@ fn reports_are_byte_identical_for_the_same_seed_and_have_the_documented_shape() 
         md.contains("optimistic (*paper*)") && md.contains("25/25, 4.65 s, 1.36/1.50"),
         "{md}"
     );
+}
+
+/// Stage 3, trial 11 of the default evaluation (seed 2024): the optimistic planner wedges
+/// against a rock and stands still for the rest of the 15 s; backing out and turning away
+/// frees it and it reaches the goal. (Picked from the bundled table's trials; should the
+/// course or the physics change, pick another trial where the two differ so.)
+#[test]
+fn recovery_frees_the_optimistic_planner_stuck_on_stage3_trial_11() {
+    let config = EvalConfig {
+        stages: vec![3],
+        ..EvalConfig::default()
+    };
+    let seed = config.trial_seed(3, 11);
+    let env_cfg = EnvConfig::stage(3);
+    let run = |factory: &dyn PolicyFactory| {
+        let mut env = vw_env::RockCrawlEnv::new(env_cfg.clone(), &asset_dir()).unwrap();
+        vw_eval::run_trial(&mut env, factory.make().as_mut(), 11, seed).unwrap()
+    };
+    let plain = run(&Optimistic::default());
+    assert!(!plain.success && plain.termination.is_none(), "{plain:?}");
+    let last = plain.path.len() - 1;
+    let (a, b) = (plain.path[last - 50], plain.path[last]);
+    let moved = (a.0 - b.0).hypot(a.1 - b.1);
+    assert!(moved < 0.01, "stuck for its last 5 s: moved {moved} m");
+
+    let recovering = run(&OptimisticRecovery::default());
+    assert!(recovering.success, "{:?}", recovering.termination);
 }

@@ -4,12 +4,18 @@
 //!   constant cruise speed.
 //! - [`NaivePlanner`]: reads the local elevation crop, splits the part ahead into five
 //!   regions and drives toward the one most like the ground the vehicle stands on.
+//!
+//! Beyond the paper, [`Recovering`] wraps any driver with a back-out-and-turn manoeuvre
+//! for when the vehicle is stuck; the learned agent's default action prior is the
+//! optimistic planner so wrapped.
 
 mod naive;
 mod optimistic;
+mod recovery;
 
 pub use naive::{NaiveConfig, NaivePlanner, RegionScore};
 pub use optimistic::{OptimisticConfig, OptimisticPlanner};
+pub use recovery::{Recovering, RecoveryConfig, RecoveryPhase};
 
 /// Proportional normalised steering toward `angle` (rad): `gain * angle`, clipped to `[-1, 1]`.
 pub(crate) fn steer_toward(angle: f32, gain: f32) -> f32 {

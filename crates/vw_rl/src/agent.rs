@@ -13,7 +13,7 @@ use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
 use crate::normalize::RunningMeanStd;
-use crate::prior::ActionPrior;
+use crate::prior::{ActionPrior, PriorBank};
 use crate::trainer::{ACT_DIM, load_encoder, to_env_action, to_vec};
 
 /// Where the bundled trained policy lives inside an asset directory.
@@ -100,8 +100,20 @@ impl Agent {
         &self.dir
     }
 
-    /// Actions for a batch of observations (one encoder and one MLP call).
-    pub fn act_batch(&self, obs: &[Observation]) -> Result<Vec<Action>> {
+    /// The prior this agent's actions are residuals over.
+    pub fn prior(&self) -> ActionPrior {
+        self.prior
+    }
+
+    /// Fresh prior controllers for `n` simultaneous episodes, to pass to
+    /// [`Agent::act_batch`] (reset slot `i` when its episode ends).
+    pub fn prior_bank(&self, n: usize) -> PriorBank {
+        PriorBank::new(self.prior, n, self.action_scale)
+    }
+
+    /// Actions for a batch of observations (one encoder and one MLP call); observation
+    /// `i` belongs to the episode of `priors`' slot `i`, whose controller steps once.
+    pub fn act_batch(&self, obs: &[Observation], priors: &mut PriorBank) -> Result<Vec<Action>> {
         if obs.is_empty() {
             return Ok(Vec::new());
         }
@@ -111,7 +123,7 @@ impl Agent {
         }
         let n = obs.len();
         let t = Tensor::<2>::from_data(TensorData::new(x, [n, self.features.dim()]), &self.device);
-        let prior = self.prior.means(obs, self.action_scale);
+        let prior = priors.means(obs);
         let prior = Tensor::<2>::from_data(TensorData::new(prior, [n, ACT_DIM]), &self.device);
         let mean = to_vec(self.net.actor_mean(t) + prior)?;
         Ok(mean
@@ -121,17 +133,24 @@ impl Agent {
     }
 }
 
-/// [`Agent`] as a [`Policy`] (cheap to clone: the agent is shared).
-#[derive(Debug, Clone)]
+/// [`Agent`] as a [`Policy`], one episode at a time (the agent is shared; the prior's
+/// controller is this policy's own).
+#[derive(Debug)]
 pub struct LearnedPolicy {
     agent: Arc<Agent>,
+    priors: PriorBank,
     errors: usize,
 }
 
 impl LearnedPolicy {
     /// Wraps a shared agent.
     pub fn new(agent: Arc<Agent>) -> Self {
-        Self { agent, errors: 0 }
+        let priors = agent.prior_bank(1);
+        Self {
+            agent,
+            priors,
+            errors: 0,
+        }
     }
 
     /// Observations the agent could not act on (and stopped the vehicle instead).
@@ -147,8 +166,15 @@ impl Policy for LearnedPolicy {
 
     /// The agent's action; a malformed observation (wrong crop size, NaN) stops the
     /// vehicle rather than panicking, and is counted in [`LearnedPolicy::errors`].
+    fn reset(&mut self) {
+        self.priors.reset_all();
+    }
+
     fn act(&mut self, obs: &Observation) -> Action {
-        match self.agent.act_batch(std::slice::from_ref(obs)) {
+        match self
+            .agent
+            .act_batch(std::slice::from_ref(obs), &mut self.priors)
+        {
             Ok(a) => a.first().copied().unwrap_or([0.0, 0.0]),
             Err(_) => {
                 self.errors += 1;

@@ -68,10 +68,12 @@ pub struct PpoConfig {
     /// minutes-long budget does not allow.
     pub action_scale: [f32; 2],
     /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default the
-    /// optimistic planner (residual policy learning; not in the paper, whose actor starts
-    /// from nothing): PPO then starts from the planner exactly and learns the corrections.
-    /// The behaviour-cloned warm start without a prior measured worse than the planner it
-    /// copied on stages 3-4 (25/22/16/9 against 25/23/19/14). `none` is the paper's actor.
+    /// optimistic planner with stuck recovery (residual policy learning; not in the paper,
+    /// whose actor starts from nothing): PPO then starts from that controller exactly and
+    /// learns the corrections. The behaviour-cloned warm start without a prior measured
+    /// worse than the planner it copied on stages 3-4 (25/22/16/9 against 25/23/19/14);
+    /// without recovery, every timed-out episode was a vehicle stuck for its last 5 s.
+    /// `none` is the paper's actor.
     pub action_prior: ActionPrior,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
@@ -106,7 +108,7 @@ impl Default for PpoConfig {
             init_log_std: -1.2,
             min_log_std: -2.3,
             action_scale: [0.4, 1.0],
-            action_prior: ActionPrior::Optimistic,
+            action_prior: ActionPrior::OptimisticRecovery,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
@@ -402,10 +404,11 @@ pub struct ValidationConfig {
     /// Validate every this many iterations (0 = never; the last checkpoint is the policy).
     /// Default 20.
     pub every: usize,
-    /// Trials per curriculum stage. Default 25: outcomes on stages 3-4 hinge on small
+    /// Trials per curriculum stage. Default 50: outcomes on stages 3-4 hinge on small
     /// differences (the optimistic planner's stage-4 successes of 25 went 10, 13, 14, 13, 6
-    /// for cruise speeds 0.28 to 0.32), so with 10 trials the best of 20 validations was
-    /// mostly the luckiest, and did worse on the evaluation tasks.
+    /// for cruise speeds 0.28 to 0.32), so the best of 20 validations on few tasks is
+    /// mostly the luckiest. With 25, a selected policy scored 77 of 100 on the validation
+    /// tasks against its start's 68, and 61 against the prior's 85 on the evaluation's.
     pub trials: usize,
     /// Base seed of the validation tasks (distinct from training and from the evaluation's
     /// 2024). Default 7000.
@@ -416,7 +419,7 @@ impl Default for ValidationConfig {
     fn default() -> Self {
         Self {
             every: 20,
-            trials: 25,
+            trials: 50,
             seed: 7000,
         }
     }

@@ -40,6 +40,6 @@ pub use config::{
 };
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
-pub use prior::ActionPrior;
+pub use prior::{ActionPrior, PriorBank};
 pub use record::IterationRecord;
 pub use trainer::{BEST_DIR, Trainer, TrainerState, Validation, best_per_stage};

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 use vw_env::{Observation, Policy};
-use vw_planners::{OptimisticConfig, OptimisticPlanner};
+use vw_planners::{OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig};
 
 use crate::trainer::ACT_DIM;
 
@@ -23,25 +23,83 @@ pub enum ActionPrior {
     /// The optimistic planner at its documented defaults (cruise 30 % of top speed,
     /// steering 2 per radian of heading error).
     Optimistic,
+    /// The optimistic planner with stuck recovery ([`Recovering`] at its defaults: after
+    /// 1 s stopped, back out for 1 s and turn away for 0.8 s). Stateful: one per episode.
+    OptimisticRecovery,
 }
 
 impl ActionPrior {
+    /// A fresh controller of this prior (`None` for [`ActionPrior::None`]).
+    pub fn controller(self) -> Option<Box<dyn Policy>> {
+        let optimistic = OptimisticPlanner::new(OptimisticConfig::default());
+        match self {
+            Self::None => None,
+            Self::Optimistic => Some(Box::new(optimistic)),
+            Self::OptimisticRecovery => Some(Box::new(Recovering::new(
+                optimistic,
+                RecoveryConfig::default(),
+            ))),
+        }
+    }
+}
+
+/// One prior controller per environment (or per evaluated episode), each reset when its
+/// episode ends, so that stateful priors follow their own episode.
+pub struct PriorBank {
+    controllers: Vec<Option<Box<dyn Policy>>>,
+    action_scale: [f32; ACT_DIM],
+}
+
+impl std::fmt::Debug for PriorBank {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PriorBank")
+            .field("len", &self.controllers.len())
+            .field("action_scale", &self.action_scale)
+            .finish()
+    }
+}
+
+impl PriorBank {
+    /// `n` fresh controllers of `prior`, whose actions are divided by `action_scale`.
+    pub fn new(prior: ActionPrior, n: usize, action_scale: [f32; ACT_DIM]) -> Self {
+        Self {
+            controllers: (0..n).map(|_| prior.controller()).collect(),
+            action_scale,
+        }
+    }
+
+    /// Starts a new episode in slot `i`.
+    pub fn reset(&mut self, i: usize) {
+        if let Some(Some(c)) = self.controllers.get_mut(i) {
+            c.reset();
+        }
+    }
+
+    /// Starts a new episode in every slot.
+    pub fn reset_all(&mut self) {
+        self.controllers
+            .iter_mut()
+            .flatten()
+            .for_each(|c| c.reset());
+    }
+
     /// Prior action means `[obs.len(), ACT_DIM]`, row-major, in the policy's units (the
     /// environment's normalised action divided by `action_scale`, so that the sum with
-    /// the actor's output is clipped and scaled like any policy output).
-    pub fn means(self, obs: &[Observation], action_scale: [f32; ACT_DIM]) -> Vec<f32> {
-        match self {
-            Self::None => vec![0.0; obs.len() * ACT_DIM],
-            Self::Optimistic => {
-                let mut planner = OptimisticPlanner::new(OptimisticConfig::default());
-                obs.iter()
-                    .flat_map(|o| {
-                        let a = planner.act(o);
-                        [a[0] / action_scale[0], a[1] / action_scale[1]]
-                    })
-                    .collect()
+    /// the actor's output is clipped and scaled like any policy output). Observation `i`
+    /// goes to slot `i`; each call is one control step of every slot.
+    pub fn means(&mut self, obs: &[Observation]) -> Vec<f32> {
+        let scale = self.action_scale;
+        let mut out = Vec::with_capacity(obs.len() * ACT_DIM);
+        for (i, o) in obs.iter().enumerate() {
+            match self.controllers.get_mut(i) {
+                Some(Some(c)) => {
+                    let a = c.act(o);
+                    out.extend_from_slice(&[a[0] / scale[0], a[1] / scale[1]]);
+                }
+                _ => out.extend_from_slice(&[0.0; ACT_DIM]),
             }
         }
+        out
     }
 }
 
@@ -49,23 +107,50 @@ impl ActionPrior {
 mod tests {
     use super::*;
 
-    fn obs(h: f32) -> Observation {
+    fn obs(h: f32, speed: f32) -> Observation {
         Observation {
             heading_error: h,
-            speed: 0.0,
+            speed,
             crop: vec![],
         }
     }
 
     #[test]
     fn none_is_zero_and_optimistic_is_the_planner_in_policy_units() {
-        let o = [obs(0.0), obs(0.25), obs(-3.0)];
-        assert_eq!(ActionPrior::None.means(&o, [0.4, 1.0]), vec![0.0; 6]);
-        let m = ActionPrior::Optimistic.means(&o, [0.4, 1.0]);
+        let o = [obs(0.0, 0.0), obs(0.25, 0.0), obs(-3.0, 0.0)];
+        assert_eq!(
+            PriorBank::new(ActionPrior::None, 3, [0.4, 1.0]).means(&o),
+            vec![0.0; 6]
+        );
+        let m = PriorBank::new(ActionPrior::Optimistic, 3, [0.4, 1.0]).means(&o);
         // Cruise 0.3 of top speed is 0.75 of a 0.4 speed scale; steering 2 per radian.
         let want = [0.75, 0.0, 0.75, 0.5, 0.75, -1.0];
         for (a, b) in m.iter().zip(want) {
             assert!((a - b).abs() < 1e-6, "{m:?}");
         }
+    }
+
+    #[test]
+    fn recovery_prior_keeps_one_state_per_slot_and_resets_it() {
+        let mut bank = PriorBank::new(ActionPrior::OptimisticRecovery, 2, [0.4, 1.0]);
+        // Slot 0 drives, slot 1 stalls after the 1 s grace: after another second it backs out.
+        for _ in 0..10 {
+            bank.means(&[obs(0.0, 0.5), obs(0.0, 0.5)]);
+        }
+        let mut last = Vec::new();
+        for _ in 0..10 {
+            last = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]);
+        }
+        assert!(
+            (last[0] - 0.75).abs() < 1e-6,
+            "slot 0 still cruises: {last:?}"
+        );
+        assert!(last[2] < 0.0, "slot 1 reverses: {last:?}");
+        bank.reset(1);
+        let fresh = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]);
+        assert!(
+            (fresh[2] - 0.75).abs() < 1e-6,
+            "a new episode starts driving: {fresh:?}"
+        );
     }
 }

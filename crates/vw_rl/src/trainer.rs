@@ -29,6 +29,7 @@ use crate::loss::{
 };
 use crate::network::ActorCritic;
 use crate::normalize::{RewardScaler, RunningMeanStd};
+use crate::prior::PriorBank;
 use crate::record::IterationRecord;
 use crate::warm_start::WarmStartSummary;
 
@@ -220,6 +221,8 @@ pub struct Trainer {
     next_x: Vec<f32>,
     /// Prior action means of the current observations `[num_envs, ACT_DIM]`.
     next_prior: Vec<f32>,
+    /// The prior's controllers, one per environment.
+    pub(crate) priors: PriorBank,
     ep_return: Vec<f32>,
     ep_len: Vec<usize>,
     pub(crate) state: TrainerState,
@@ -361,6 +364,7 @@ impl Trainer {
         let n = config.ppo.num_envs;
         let weights = state.curriculum.env_weights(n);
         let envs = TrainingEnvs::new(&config.env, assets, &weights)?;
+        let priors = PriorBank::new(config.ppo.action_prior, n, config.ppo.action_scale);
         std::fs::create_dir_all(run_dir).map_err(|e| RlError::io("creating", run_dir, e))?;
         let mut trainer = Self {
             config,
@@ -374,6 +378,7 @@ impl Trainer {
             envs,
             next_x: Vec::new(),
             next_prior: Vec::new(),
+            priors,
             ep_return: vec![0.0; n],
             ep_len: vec![0; n],
             state,
@@ -389,7 +394,8 @@ impl Trainer {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.next_x = self.observe(&obs, true)?;
-        self.next_prior = self.prior(&obs);
+        self.priors.reset_all();
+        self.next_prior = self.priors.means(&obs);
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
         self.ep_len.iter_mut().for_each(|l| *l = 0);
         self.state
@@ -412,12 +418,6 @@ impl Trainer {
                 .normalize(&mut x, self.config.ppo.obs_clip);
         }
         Ok(x)
-    }
-
-    /// Prior action means of `obs` (see [`ActionPrior`]).
-    pub(crate) fn prior(&self, obs: &[Observation]) -> Vec<f32> {
-        let p = &self.config.ppo;
-        p.action_prior.means(obs, p.action_scale)
     }
 
     fn model(&self) -> Result<&ActorCritic> {
@@ -677,7 +677,13 @@ impl Trainer {
             ro.truncated.extend_from_slice(&step.truncated);
             ro.final_values.extend_from_slice(&final_values);
             self.next_x = self.observe(&step.obs, true)?;
-            self.next_prior = self.prior(&step.obs);
+            // A finished episode's slot now holds the next episode's first observation.
+            for (i, &d) in done.iter().enumerate() {
+                if d {
+                    self.priors.reset(i);
+                }
+            }
+            self.next_prior = self.priors.means(&step.obs);
         }
         let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
         let rollout_s = t0.elapsed().as_secs_f64();

@@ -8,19 +8,27 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Policy};
-use vw_planners::OptimisticPlanner;
+use vw_env::Action;
 
 use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
+use crate::prior::{ActionPrior, PriorBank};
 use crate::trainer::{ACT_DIM, Trainer, tensor1, tensor2};
 
 /// ChaCha8 stream of the warm start's action noise and minibatch order.
 pub const WARM_START_STREAM: u64 = 42;
 
+fn default_teacher() -> String {
+    "optimistic".into()
+}
+
 /// What the warm start did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WarmStartSummary {
+    /// The teacher's name (`optimistic`, `optimistic_recovery`); runs saved before the
+    /// field existed read as `optimistic`, their only teacher.
+    #[serde(default = "default_teacher")]
+    pub teacher: String,
     /// Teacher samples.
     pub samples: usize,
     /// Episodes the (noisy) teacher finished while collecting, and how many reached the goal.
@@ -51,7 +59,16 @@ impl Trainer {
         let noise = Normal::new(0.0f32, ws.action_noise.max(1e-6)).map_err(|e| {
             RlError::config("warm_start.action_noise", ws.action_noise, &e.to_string())
         })?;
-        let mut teacher = OptimisticPlanner::default();
+        // The teacher is the prior itself when there is one (the actor's labels are then
+        // zero and only the critic learns), else the optimistic planner.
+        let teacher_kind = match self.config.ppo.action_prior {
+            ActionPrior::None => ActionPrior::Optimistic,
+            prior => prior,
+        };
+        let mut teacher = PriorBank::new(teacher_kind, n, [1.0; ACT_DIM]);
+        let teacher_name = teacher_kind
+            .controller()
+            .map_or_else(default_teacher, |c| c.name().to_string());
         let mut xs: Vec<f32> = Vec::with_capacity(ws.samples * d);
         let mut ys: Vec<f32> = Vec::with_capacity(ws.samples * ACT_DIM);
         let (mut episodes, mut goals) = (0usize, 0usize);
@@ -61,14 +78,18 @@ impl Trainer {
             .collect();
         self.envs.set_weights(&spread)?;
         let mut obs = self.envs.reset(mix_seed(self.config.seed, u64::MAX - 1))?;
+        self.priors.reset_all();
         let mut rewards: Vec<f32> = Vec::with_capacity(ws.samples);
         let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
             let x = self.observe(&obs, true)?;
-            let prior = self.prior(&obs);
+            let prior = self.priors.means(&obs);
+            let labels = teacher.means(&obs);
             let mut executed: Vec<Action> = Vec::with_capacity(n);
-            for (o, p) in obs.iter().zip(prior.chunks_exact(ACT_DIM)) {
-                let label = teacher.act(o);
+            for (label, p) in labels
+                .chunks_exact(ACT_DIM)
+                .zip(prior.chunks_exact(ACT_DIM))
+            {
                 // The label is the actor's output: in the policy's units (before
                 // `action_scale`), less the prior's mean (zero with the optimistic prior).
                 let scale = self.config.ppo.action_scale;
@@ -84,8 +105,10 @@ impl Trainer {
             let done: Vec<bool> = (0..n)
                 .map(|i| step.terminated[i] || step.truncated[i])
                 .collect();
-            for (info, &d) in step.infos.iter().zip(&done) {
+            for (i, (info, &d)) in step.infos.iter().zip(&done).enumerate() {
                 if d {
+                    teacher.reset(i);
+                    self.priors.reset(i);
                     episodes += 1;
                     goals += usize::from(info.success);
                 }
@@ -164,6 +187,7 @@ impl Trainer {
         self.envs.set_weights(&weights)?;
         self.reset_envs()?;
         Ok(Some(WarmStartSummary {
+            teacher: teacher_name,
             samples: rows,
             teacher_episodes: episodes,
             teacher_goals: goals,

@@ -74,7 +74,9 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     let agent = Agent::load(&ck_dir, &assets()).unwrap();
     let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
     let (obs, _) = env.reset(Some(3), ResetOptions::default()).unwrap();
-    let a = agent.act_batch(&[obs.clone(), obs]).unwrap();
+    let a = agent
+        .act_batch(&[obs.clone(), obs], &mut agent.prior_bank(2))
+        .unwrap();
     assert_eq!(a.len(), 2);
     assert_eq!(a[0], a[1], "the deployed policy is deterministic");
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
@@ -236,8 +238,11 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
     let mut planner = vw_planners::OptimisticPlanner::default();
     let mut env = RockCrawlEnv::new(EnvConfig::stage(3), &assets()).unwrap();
     let (mut obs, _) = env.reset(Some(11), ResetOptions::default()).unwrap();
+    let mut priors = agent.prior_bank(1);
     for _ in 0..40 {
-        let a = agent.act_batch(std::slice::from_ref(&obs)).unwrap()[0];
+        let a = agent
+            .act_batch(std::slice::from_ref(&obs), &mut priors)
+            .unwrap()[0];
         let b = planner.act(&obs);
         // The actor's output layer starts at gain 0.01: a residual of about 1 % of the range.
         assert!(
