@@ -1,9 +1,9 @@
 //! Stuck recovery: back out and try a different line when the vehicle stops moving.
 //!
 //! Not one of the paper's baselines. On the stage 3-4 courses most failed episodes are not
-//! rollovers but a vehicle wedged against a rock for the rest of the 15 s (every timed-out
-//! episode of the optimistic planner on 100 stage-4 tasks moved less than 1 cm in its last
-//! 5 s). A real crawler's driver backs out and turns; this wrapper does that for any
+//! rollovers but a vehicle wedged against a rock for the rest of the 15 s (41 of the 43
+//! timed-out episodes of the optimistic planner on 100 stage-4 tasks moved less than 1 cm
+//! in their last 5 s). A real crawler's driver backs out and turns; this wrapper does that for any
 //! driver, and serves as the learned agent's action prior.
 
 use serde::{Deserialize, Serialize};
