@@ -100,11 +100,6 @@ impl Agent {
         &self.dir
     }
 
-    /// The prior this agent's actions are residuals over.
-    pub fn prior(&self) -> ActionPrior {
-        self.prior
-    }
-
     /// Fresh prior controllers for `n` simultaneous episodes, to pass to
     /// [`Agent::act_batch`] (reset slot `i` when its episode ends).
     pub fn prior_bank(&self, n: usize) -> PriorBank {
@@ -164,12 +159,13 @@ impl Policy for LearnedPolicy {
         "rl"
     }
 
-    /// The agent's action; a malformed observation (wrong crop size, NaN) stops the
-    /// vehicle rather than panicking, and is counted in [`LearnedPolicy::errors`].
+    /// A new episode: the prior's controller starts afresh.
     fn reset(&mut self) {
         self.priors.reset_all();
     }
 
+    /// The agent's action; a malformed observation (wrong crop size, NaN) stops the
+    /// vehicle rather than panicking, and is counted in [`LearnedPolicy::errors`].
     fn act(&mut self, obs: &Observation) -> Action {
         match self
             .agent

@@ -72,7 +72,8 @@ pub struct PpoConfig {
     /// whose actor starts from nothing): PPO then starts from that controller exactly and
     /// learns the corrections. The behaviour-cloned warm start without a prior measured
     /// worse than the planner it copied on stages 3-4 (25/22/16/9 against 25/23/19/14);
-    /// without recovery, every timed-out episode was a vehicle stuck for its last 5 s.
+    /// without recovery, 41 of the planner's 43 stage-4 timeouts (100 tasks) were a
+    /// vehicle that moved less than 1 cm in its last 5 s.
     /// `none` is the paper's actor.
     pub action_prior: ActionPrior,
     /// Normalise observations with running statistics. Default true.
