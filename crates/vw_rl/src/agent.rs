@@ -52,7 +52,7 @@ impl Agent {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(encoder);
+        let features = FeatureExtractor::new(encoder, ck.config.ppo.feeds_prior());
         if features.dim() != ck.manifest.obs_dim {
             return Err(RlError::bad_checkpoint(
                 dir,
@@ -112,13 +112,13 @@ impl Agent {
         if obs.is_empty() {
             return Ok(Vec::new());
         }
-        let mut x = self.features.features(obs)?;
+        let prior = priors.means(obs);
+        let mut x = self.features.features(obs, &prior)?;
         if let Some(rms) = &self.obs_rms {
             rms.normalize(&mut x, self.obs_clip);
         }
         let n = obs.len();
         let t = Tensor::<2>::from_data(TensorData::new(x, [n, self.features.dim()]), &self.device);
-        let prior = priors.means(obs);
         let prior = Tensor::<2>::from_data(TensorData::new(prior, [n, ACT_DIM]), &self.device);
         let mean = to_vec(self.net.actor_mean(t) + prior)?;
         Ok(mean

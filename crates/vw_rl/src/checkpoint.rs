@@ -39,8 +39,9 @@ pub const MODEL_FILE: &str = "model.bpk";
 pub const OPTIM_FILE: &str = "optim.bpk";
 /// Format tag of the manifest.
 pub const FORMAT: &str = "vertiwheel-ppo";
-/// Manifest version this build reads and writes.
-pub const VERSION: u32 = 1;
+/// Manifest version this build writes. Version 1 (before `ppo.prior_input`) is read
+/// too, with `prior_input` false: its networks never saw the prior's action.
+pub const VERSION: u32 = 2;
 
 /// Size and checksum of one binary file.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -97,7 +98,7 @@ impl FileSum {
 pub struct Manifest {
     /// Always [`FORMAT`].
     pub format: String,
-    /// Always [`VERSION`].
+    /// [`VERSION`] when this build wrote it (1 is read too).
     pub version: u32,
     /// Network input size.
     pub obs_dim: usize,
@@ -221,10 +222,13 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
             format!("format `{}`, expected `{FORMAT}`", manifest.format),
         ));
     }
-    if manifest.version != VERSION {
+    if !(1..=VERSION).contains(&manifest.version) {
         return Err(RlError::bad_checkpoint(
             &manifest_path,
-            format!("version {}, this build reads {VERSION}", manifest.version),
+            format!(
+                "version {}, this build reads 1 to {VERSION}",
+                manifest.version
+            ),
         ));
     }
     if !manifest.state.obs_rms.is_finite() {
@@ -244,8 +248,11 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
         ));
     }
     let config_path = dir.join(CONFIG_FILE);
-    let config = TrainConfig::from_file(&config_path)
+    let mut config = TrainConfig::from_file(&config_path)
         .map_err(|e| RlError::bad_checkpoint(&config_path, e.to_string()))?;
+    if manifest.version == 1 {
+        config.ppo.prior_input = false;
+    }
     Ok((config, manifest))
 }
 

@@ -76,6 +76,13 @@ pub struct PpoConfig {
     /// vehicle that moved less than 1 cm in its last 5 s.
     /// `none` is the paper's actor.
     pub action_prior: ActionPrior,
+    /// The actor and critic also see the prior's action mean (policy units, 2 values after
+    /// the speed), as residual policy learning feeds the base action: the recovering
+    /// prior has phases (driving, backing out, turning) that nothing else in the
+    /// observation shows, and a steering correction learnt while driving forward turns
+    /// the other way in reverse. Default false (being measured). Ignored without a
+    /// prior. Version-1 checkpoints (before the field) read as false.
+    pub prior_input: bool,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
     /// Clip normalised observations to +-this. Default 10.
@@ -110,6 +117,7 @@ impl Default for PpoConfig {
             min_log_std: -2.3,
             action_scale: [0.4, 1.0],
             action_prior: ActionPrior::OptimisticRecovery,
+            prior_input: false,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
@@ -119,6 +127,11 @@ impl Default for PpoConfig {
 }
 
 impl PpoConfig {
+    /// Whether the network's input ends with the prior's action (`prior_input` with a prior).
+    pub fn feeds_prior(&self) -> bool {
+        self.prior_input && self.action_prior != ActionPrior::None
+    }
+
     /// Samples per rollout (`num_envs * num_steps`).
     pub fn batch_size(&self) -> usize {
         self.num_envs * self.num_steps

@@ -88,9 +88,16 @@ impl PriorBank {
     /// the actor's output is clipped and scaled like any policy output). Observation `i`
     /// goes to slot `i`; each call is one control step of every slot.
     pub fn means(&mut self, obs: &[Observation]) -> Vec<f32> {
+        let slots: Vec<usize> = (0..obs.len()).collect();
+        self.means_at(&slots, obs)
+    }
+
+    /// Like [`PriorBank::means`] for some slots only: observation `k` goes to slot
+    /// `slots[k]` (the final observations of the episodes that just ended).
+    pub fn means_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
         let scale = self.action_scale;
         let mut out = Vec::with_capacity(obs.len() * ACT_DIM);
-        for (i, o) in obs.iter().enumerate() {
+        for (&i, o) in slots.iter().zip(obs) {
             match self.controllers.get_mut(i) {
                 Some(Some(c)) => {
                     let a = c.act(o);
@@ -151,6 +158,25 @@ mod tests {
         assert!(
             (fresh[2] - 0.75).abs() < 1e-6,
             "a new episode starts driving: {fresh:?}"
+        );
+    }
+
+    #[test]
+    fn means_at_steps_only_the_named_slots() {
+        let mut all = PriorBank::new(ActionPrior::OptimisticRecovery, 3, [0.4, 1.0]);
+        let mut some = PriorBank::new(ActionPrior::OptimisticRecovery, 3, [0.4, 1.0]);
+        let o = [obs(0.1, 0.5), obs(-0.2, 0.0), obs(0.3, 0.5)];
+        for _ in 0..25 {
+            let m = all.means(&o);
+            let s = some.means_at(&[1], &o[1..2]);
+            assert_eq!(s, m[2..4], "slot 1 follows its own episode either way");
+        }
+        // Slot 1 stalled for 2.5 s and backs out; slots 0 and 2 of `some` never stepped.
+        assert!(all.means(&o)[2] < 0.0);
+        let fresh = some.means_at(&[0, 2], &[o[0].clone(), o[2].clone()]);
+        assert_eq!(
+            fresh,
+            [all.means(&o)[0..2].to_vec(), vec![0.75, 0.6]].concat()
         );
     }
 }

@@ -244,7 +244,7 @@ impl Trainer {
     pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
         config.validate()?;
         let (encoder, encoder_sum) = load_encoder(&config, assets)?;
-        let features = FeatureExtractor::new(encoder);
+        let features = FeatureExtractor::new(encoder, config.ppo.feeds_prior());
         let device = Device::default().autodiff();
         let p = &config.ppo;
         let model = ActorCritic::new(
@@ -320,7 +320,7 @@ impl Trainer {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(encoder);
+        let features = FeatureExtractor::new(encoder, ck.config.ppo.feeds_prior());
         let mut optim = AdamConfig::new()
             .with_epsilon(ck.config.ppo.adam_eps)
             .init();
@@ -393,9 +393,9 @@ impl Trainer {
     pub(crate) fn reset_envs(&mut self) -> Result<()> {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
-        self.next_x = self.observe(&obs, true)?;
         self.priors.reset_all();
         self.next_prior = self.priors.means(&obs);
+        self.next_x = self.observe(&obs, &self.next_prior.clone(), true)?;
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
         self.ep_len.iter_mut().for_each(|l| *l = 0);
         self.state
@@ -406,9 +406,15 @@ impl Trainer {
         Ok(())
     }
 
-    /// Normalised features of `obs`; `update` feeds them to the running statistics first.
-    pub(crate) fn observe(&mut self, obs: &[Observation], update: bool) -> Result<Vec<f32>> {
-        let mut x = self.features.features(obs)?;
+    /// Normalised features of `obs` (with `prior`, the prior's means for them, when the
+    /// network takes them); `update` feeds them to the running statistics first.
+    pub(crate) fn observe(
+        &mut self,
+        obs: &[Observation],
+        prior: &[f32],
+        update: bool,
+    ) -> Result<Vec<f32>> {
+        let mut x = self.features.features(obs, prior)?;
         if self.config.ppo.norm_obs {
             if update {
                 self.state.obs_rms.update(&x, obs.len());
@@ -660,7 +666,13 @@ impl Trainer {
                     .filter_map(|&i| step.final_obs[i].clone())
                     .collect();
                 if finals.len() == trunc.len() {
-                    let fx = self.observe(&finals, false)?;
+                    // The ending episode's prior steps once more (its slot is reset below).
+                    let fp = if self.features.prior_input() {
+                        self.priors.means_at(&trunc, &finals)
+                    } else {
+                        Vec::new()
+                    };
+                    let fx = self.observe(&finals, &fp, false)?;
                     let fv = to_vec(net.value(tensor2(fx, finals.len(), d, &plain)))?;
                     for (&i, v) in trunc.iter().zip(fv) {
                         final_values[i] = v;
@@ -676,7 +688,6 @@ impl Trainer {
             ro.terminated.extend_from_slice(&step.terminated);
             ro.truncated.extend_from_slice(&step.truncated);
             ro.final_values.extend_from_slice(&final_values);
-            self.next_x = self.observe(&step.obs, true)?;
             // A finished episode's slot now holds the next episode's first observation.
             for (i, &d) in done.iter().enumerate() {
                 if d {
@@ -684,6 +695,7 @@ impl Trainer {
                 }
             }
             self.next_prior = self.priors.means(&step.obs);
+            self.next_x = self.observe(&step.obs, &self.next_prior.clone(), true)?;
         }
         let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
         let rollout_s = t0.elapsed().as_secs_f64();

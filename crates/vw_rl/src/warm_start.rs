@@ -82,8 +82,8 @@ impl Trainer {
         let mut rewards: Vec<f32> = Vec::with_capacity(ws.samples);
         let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
-            let x = self.observe(&obs, true)?;
             let prior = self.priors.means(&obs);
+            let x = self.observe(&obs, &prior, true)?;
             let labels = teacher.means(&obs);
             let mut executed: Vec<Action> = Vec::with_capacity(n);
             for (label, p) in labels

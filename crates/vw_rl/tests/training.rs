@@ -51,7 +51,9 @@ fn no_hook() -> impl FnMut(&vw_rl::TrainerState) {
 #[test]
 fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     let dir = tempfile::tempdir().unwrap();
-    let mut trainer = Trainer::new(tiny(7), &assets(), dir.path()).unwrap();
+    let mut config = tiny(7);
+    config.ppo.prior_input = true;
+    let mut trainer = Trainer::new(config.clone(), &assets(), dir.path()).unwrap();
     trainer.run(&mut no_hook()).unwrap();
     let state = trainer.state();
     assert_eq!(state.iteration, 3);
@@ -69,7 +71,13 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
     assert_eq!(ck.manifest.state.iteration, 3);
     assert!(ck.optim.is_some());
-    assert_eq!(ck.config, tiny(7));
+    assert_eq!(ck.config, config);
+    assert_eq!(ck.manifest.version, vw_rl::checkpoint::VERSION);
+    // Latent, heading error, speed, then the prior's speed and steering.
+    let latent = vw_learn::FrozenEncoder::load_bundled(&assets())
+        .unwrap()
+        .latent();
+    assert_eq!(ck.manifest.obs_dim, latent + 4);
 
     let agent = Agent::load(&ck_dir, &assets()).unwrap();
     let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
@@ -255,4 +263,70 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
         }
         obs = step.obs;
     }
+}
+
+/// Checkpoints written before `ppo.prior_input` (manifest version 1, no such key in the
+/// config) load with the input off, so the previously bundled policies still drive; an
+/// unknown version is refused by name.
+#[test]
+fn version_1_checkpoints_load_without_the_prior_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = tiny(3);
+    config.warm_start.samples = 0;
+    config.ppo.prior_input = false;
+    let t = Trainer::new(config, &assets(), dir.path()).unwrap();
+    t.save().unwrap();
+    let ck_dir = find_checkpoint(dir.path()).unwrap();
+    let manifest_path = ck_dir.join(MANIFEST_FILE);
+    let manifest = std::fs::read_to_string(&manifest_path).unwrap();
+    let v1 = manifest.replacen(
+        &format!("\"version\": {}", vw_rl::checkpoint::VERSION),
+        "\"version\": 1",
+        1,
+    );
+    assert_ne!(v1, manifest, "the manifest names its version");
+    std::fs::write(&manifest_path, &v1).unwrap();
+    let config_path = ck_dir.join("config.toml");
+    let toml = std::fs::read_to_string(&config_path).unwrap();
+    let old: String = toml
+        .lines()
+        .filter(|l| !l.starts_with("prior_input"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(old, toml);
+    std::fs::write(&config_path, old).unwrap();
+
+    let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
+    assert!(!ck.config.ppo.prior_input);
+    let agent = Agent::load(&ck_dir, &assets()).unwrap();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
+    let (obs, _) = env.reset(Some(3), ResetOptions::default()).unwrap();
+    agent
+        .act_batch(std::slice::from_ref(&obs), &mut agent.prior_bank(1))
+        .unwrap();
+
+    std::fs::write(
+        &manifest_path,
+        v1.replacen("\"version\": 1", "\"version\": 99", 1),
+    )
+    .unwrap();
+    let err = load_checkpoint(&ck_dir, &Default::default()).unwrap_err();
+    assert!(err.to_string().contains("version 99"), "{err}");
+}
+
+/// The policy in `assets/policy` loads against the bundled encoder and drives.
+#[test]
+fn bundled_policy_loads_and_drives() {
+    let dir = vw_rl::bundled_policy_dir(&assets());
+    let agent = Agent::load(&dir, &assets()).unwrap();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(2), &assets()).unwrap();
+    let (obs, _) = env.reset(Some(5), ResetOptions::default()).unwrap();
+    let a = agent
+        .act_batch(&[obs.clone(), obs], &mut agent.prior_bank(2))
+        .unwrap();
+    assert_eq!(a[0], a[1]);
+    assert!(
+        a[0].iter()
+            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
+    );
 }
