@@ -60,6 +60,14 @@ pub struct PpoConfig {
     /// unbounded it reached 0.01 within 400k steps, after which tiny mean changes gave
     /// approx-KL above 1, half the samples clipped, and learning stopped.
     pub min_log_std: f32,
+    /// Correlation of the exploration noise from one control step to the next, per
+    /// action dimension: `eps_t = rho * eps_(t-1) + sqrt(1 - rho^2) * xi_t`, restarted at
+    /// each episode. Default 0: white noise (cleanrl). Each step's noise is still
+    /// N(0, std^2), so the log-probabilities PPO uses are unchanged; correlated noise
+    /// drives the vehicle along a different line for a while instead of jittering about
+    /// the same one (colored noise in PPO: Hollenstein et al., AAAI 2024). 0.9 is a
+    /// correlation time of about 1 s at the 0.1 s control step.
+    pub noise_correlation: f32,
     /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
     /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
     /// the V4W's top speed (0.84 m/s; the optimistic planner cruises at 30 %). Not in the
@@ -115,6 +123,7 @@ impl Default for PpoConfig {
             hidden: vec![64, 64],
             init_log_std: -1.2,
             min_log_std: -2.3,
+            noise_correlation: 0.0,
             action_scale: [0.4, 1.0],
             action_prior: ActionPrior::OptimisticRecovery,
             prior_input: false,
@@ -179,6 +188,13 @@ impl PpoConfig {
                 "ppo.min_log_std",
                 self.min_log_std,
                 "must be finite and <= ppo.init_log_std",
+            ));
+        }
+        if !(0.0..1.0).contains(&self.noise_correlation) {
+            return Err(RlError::config(
+                "ppo.noise_correlation",
+                self.noise_correlation,
+                "must be in [0, 1)",
             ));
         }
         if !self.init_log_std.is_finite() {

@@ -10,6 +10,7 @@
 //! - [`gae`]: advantages with time-limit bootstrapping;
 //! - [`normalize`]: running observation and reward statistics;
 //! - [`prior`]: the optional fixed controller the actor's output is added to;
+//! - [`noise`]: optional temporally correlated exploration noise;
 //! - [`curriculum`]: stage / weight selection;
 //! - [`warm_start`]: optional behaviour cloning of the optimistic planner;
 //! - [`trainer`]: the loop;
@@ -26,6 +27,7 @@ pub mod features;
 pub mod gae;
 pub mod loss;
 pub mod network;
+pub mod noise;
 pub mod normalize;
 pub mod prior;
 pub mod record;

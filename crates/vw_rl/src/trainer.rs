@@ -28,6 +28,7 @@ use crate::loss::{
     HALF_LN_2PI, LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss,
 };
 use crate::network::ActorCritic;
+use crate::noise::ar1_step;
 use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::prior::PriorBank;
 use crate::record::IterationRecord;
@@ -225,6 +226,9 @@ pub struct Trainer {
     pub(crate) priors: PriorBank,
     ep_return: Vec<f32>,
     ep_len: Vec<usize>,
+    /// Exploration noise of the last step `[num_envs, ACT_DIM]` (`ppo.noise_correlation`),
+    /// `None` for an environment whose episode just started.
+    noise_state: Vec<Option<[f32; ACT_DIM]>>,
     pub(crate) state: TrainerState,
     started: Instant,
 }
@@ -381,6 +385,7 @@ impl Trainer {
             priors,
             ep_return: vec![0.0; n],
             ep_len: vec![0; n],
+            noise_state: vec![None; n],
             state,
             started: Instant::now(),
         };
@@ -398,6 +403,7 @@ impl Trainer {
         self.next_x = self.observe(&obs, &self.next_prior.clone(), true)?;
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
         self.ep_len.iter_mut().for_each(|l| *l = 0);
+        self.noise_state.iter_mut().for_each(|e| *e = None);
         self.state
             .reward_scaler
             .returns
@@ -592,14 +598,18 @@ impl Trainer {
             let mean = to_vec(net.actor_mean(x.clone()) + prior)?;
             let values = to_vec(net.value(x))?;
             let mut actions: Vec<Action> = Vec::with_capacity(n);
-            for m in mean.chunks_exact(ACT_DIM) {
+            for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
                 let mut a = [0.0f32; ACT_DIM];
+                let mut e = [0.0f32; ACT_DIM];
                 let mut lp = -lp_const;
                 for k in 0..ACT_DIM {
-                    let eps: f32 = StandardNormal.sample(&mut noise);
+                    let xi: f32 = StandardNormal.sample(&mut noise);
+                    let eps = ar1_step(last.map(|e| e[k]), xi, p.noise_correlation);
+                    e[k] = eps;
                     a[k] = m[k] + std[k] * eps;
                     lp -= 0.5 * eps * eps;
                 }
+                *last = Some(e);
                 // The unclipped sample is what the log-probability refers to.
                 ro.actions.extend_from_slice(&a);
                 ro.log_probs.push(lp);
@@ -652,6 +662,7 @@ impl Trainer {
                         _ => 1,
                     };
                     ends[end] += 1;
+                    self.noise_state[i] = None;
                     self.state.episodes += 1;
                     self.ep_return[i] = 0.0;
                     self.ep_len[i] = 0;

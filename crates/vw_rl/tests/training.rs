@@ -189,6 +189,12 @@ fn bad_configs_are_refused_with_the_field_named() {
     assert!(err.contains("ppo.learning_rate"), "{err}");
     let err = TrainConfig::from_toml("[ppo]\nnum_envz = 3\n", "test").unwrap_err();
     assert!(err.to_string().contains("num_envz"), "{err}");
+    for rho in [1.0, -0.1, f32::NAN] {
+        let mut c = tiny(1);
+        c.ppo.noise_correlation = rho;
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("ppo.noise_correlation"), "{err}");
+    }
     let mut c = tiny(1);
     c.total_steps = 10;
     assert!(
