@@ -30,7 +30,9 @@ pub struct PpoConfig {
     pub gamma: f32,
     /// GAE lambda. Default 0.95.
     pub gae_lambda: f32,
-    /// Minibatches per epoch. Default 32 (minibatch 64, cleanrl).
+    /// Minibatches per epoch. Default 8 (minibatch 256; cleanrl: 32 of 64). With 32 the
+    /// approximate KL per update sat near 0.03 and a third of the samples were clipped:
+    /// 320 small steps on 2048 noisy samples moved the policy too far.
     pub num_minibatches: usize,
     /// Optimisation epochs per rollout. Default 10.
     pub update_epochs: usize,
@@ -47,7 +49,8 @@ pub struct PpoConfig {
     pub vf_coef: f32,
     /// Global gradient-norm clip. Default 0.5.
     pub max_grad_norm: f32,
-    /// Stop the epochs early when the approximate KL passes this. Default none.
+    /// Stop the epochs early when the approximate KL passes this. Default 0.02 (cleanrl:
+    /// none; with it and 8 minibatches the KL stays near 0.01 and clipping near 0.13).
     pub target_kl: Option<f32>,
     /// Hidden layer widths of the actor and of the critic (tanh). Default [64, 64].
     pub hidden: Vec<usize>,
@@ -62,11 +65,14 @@ pub struct PpoConfig {
     pub min_log_std: f32,
     /// Correlation of the exploration noise from one control step to the next, per
     /// action dimension: `eps_t = rho * eps_(t-1) + sqrt(1 - rho^2) * xi_t`, restarted at
-    /// each episode. Default 0: white noise (cleanrl). Each step's noise is still
+    /// each episode. Default 0.9 (cleanrl: 0, white noise). Each step's noise is still
     /// N(0, std^2), so the log-probabilities PPO uses are unchanged; correlated noise
     /// drives the vehicle along a different line for a while instead of jittering about
     /// the same one (colored noise in PPO: Hollenstein et al., AAAI 2024). 0.9 is a
-    /// correlation time of about 1 s at the 0.1 s control step.
+    /// correlation time of about 1 s at the 0.1 s control step. Measured with
+    /// `prior_input`, a KL target of 0.02 and 8 minibatches (the defaults since session
+    /// 5): two seeds reached 40 and 45 of 100 held-out stage-4 goals, against 29 to 43
+    /// (mean 36) for three seeds of the previous defaults (docs/results).
     pub noise_correlation: f32,
     /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
     /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
@@ -88,8 +94,8 @@ pub struct PpoConfig {
     /// the speed), as residual policy learning feeds the base action: the recovering
     /// prior has phases (driving, backing out, turning) that nothing else in the
     /// observation shows, and a steering correction learnt while driving forward turns
-    /// the other way in reverse. Default false (being measured). Ignored without a
-    /// prior. Version-1 checkpoints (before the field) read as false.
+    /// the other way in reverse. Default true. Ignored without a prior. Version-1
+    /// checkpoints (before the field) read as false.
     pub prior_input: bool,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
@@ -111,7 +117,7 @@ impl Default for PpoConfig {
             num_steps: 128,
             gamma: 0.99,
             gae_lambda: 0.95,
-            num_minibatches: 32,
+            num_minibatches: 8,
             update_epochs: 10,
             norm_adv: true,
             clip_coef: 0.2,
@@ -119,14 +125,14 @@ impl Default for PpoConfig {
             ent_coef: 0.001,
             vf_coef: 0.5,
             max_grad_norm: 0.5,
-            target_kl: None,
+            target_kl: Some(0.02),
             hidden: vec![64, 64],
             init_log_std: -1.2,
             min_log_std: -2.3,
-            noise_correlation: 0.0,
+            noise_correlation: 0.9,
             action_scale: [0.4, 1.0],
             action_prior: ActionPrior::OptimisticRecovery,
-            prior_input: false,
+            prior_input: true,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
