@@ -30,8 +30,11 @@ struct PpoBench {
     update_epochs: usize,
     /// Median over iterations of rollout env steps per second (all cores).
     rollout_steps_per_s: f64,
-    /// Median samples per second through the optimiser (batch * epochs / update time).
+    /// Median samples per second through the optimiser (minibatch rows actually run /
+    /// update time; the KL target can stop an update before `update_epochs`).
     update_samples_per_s: f64,
+    /// Median epochs' worth of samples an update ran (`update_epochs` without a stop).
+    update_epochs_run: f64,
     /// Median training env steps per second, rollout + update.
     train_steps_per_s: f64,
     /// Median share of an iteration spent in the update.
@@ -65,10 +68,12 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
     let epochs = config.ppo.update_epochs;
     let mut trainer = Trainer::new(config, assets, &dir)?;
     let (mut rollout, mut update, mut total, mut frac) = (vec![], vec![], vec![], vec![]);
+    let mut epochs_run = vec![];
     for _ in 0..args.iterations.max(1) {
         let r = trainer.iterate()?;
         rollout.push(batch as f64 / r.rollout_s);
-        update.push((batch * epochs) as f64 / r.update_s);
+        update.push(r.update_samples as f64 / r.update_s);
+        epochs_run.push(r.update_samples as f64 / batch as f64);
         total.push(batch as f64 / (r.rollout_s + r.update_s));
         frac.push(r.update_s / (r.rollout_s + r.update_s));
     }
@@ -123,6 +128,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
         update_epochs: epochs,
         rollout_steps_per_s: median(&mut rollout),
         update_samples_per_s: median(&mut update),
+        update_epochs_run: median(&mut epochs_run),
         train_steps_per_s: median(&mut total),
         update_fraction: median(&mut frac),
         decision_crop_us: crop_us,
@@ -142,8 +148,8 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
             b.rollout_steps_per_s
         );
         println!(
-            "  update             {:>9.0} samples/s through the optimiser",
-            b.update_samples_per_s
+            "  update             {:>9.0} samples/s through the optimiser ({:.1} of {} epochs run)",
+            b.update_samples_per_s, b.update_epochs_run, b.update_epochs
         );
         println!(
             "  training overall   {:>9.0} env steps/s",

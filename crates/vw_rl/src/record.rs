@@ -57,6 +57,11 @@ pub struct IterationRecord {
     pub rollout_s: f64,
     /// Seconds of the update.
     pub update_s: f64,
+    /// Samples that went through the optimiser in the update (minibatch rows summed over
+    /// the epochs run; fewer than `update_epochs` x batch when the KL target stopped it).
+    /// Records saved before the field read 0.
+    #[serde(default)]
+    pub update_samples: usize,
     /// Training wall time so far (s).
     pub wall_s: f64,
 }

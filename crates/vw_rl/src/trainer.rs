@@ -170,6 +170,7 @@ struct UpdateStats {
     clipfrac: f64,
     grad_norm: f64,
     n: usize,
+    samples: usize,
 }
 
 pub(crate) fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
@@ -771,6 +772,7 @@ impl Trainer {
             sps: ((n * steps) as f64 / (rollout_s + update_s)) as f32,
             rollout_s,
             update_s,
+            update_samples: stats.samples,
             wall_s: wall,
         };
         self.state.log.push(record.clone());
@@ -861,6 +863,7 @@ impl Trainer {
                 stats.old_approx_kl += f64::from(scalar(out.old_approx_kl)?);
                 stats.clipfrac += f64::from(scalar(out.clipfrac)?);
                 stats.n += 1;
+                stats.samples += m;
                 let mut grads = GradientsParams::from_grads(out.total.backward(), &model);
                 stats.grad_norm += f64::from(clip_global_norm(&model, &mut grads, p.max_grad_norm));
                 self.model = Some(self.optim.step(lr, model, grads));

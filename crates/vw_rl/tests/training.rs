@@ -66,6 +66,8 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
         );
         assert!(r.approx_kl.is_finite() && r.clipfrac >= 0.0 && r.clipfrac <= 1.0);
         assert!(r.sps > 0.0);
+        // 2 epochs of the 32-sample batch at most; the KL target may stop it earlier.
+        assert!(r.update_samples > 0 && r.update_samples <= 2 * 32, "{r:?}");
     }
     let ck_dir = find_checkpoint(dir.path()).unwrap();
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
