@@ -400,8 +400,9 @@ impl Trainer {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.priors.reset_all();
-        self.next_prior = self.priors.means(&obs);
-        self.next_x = self.observe(&obs, &self.next_prior.clone(), true)?;
+        let prior = self.priors.means(&obs);
+        self.next_x = self.observe(&obs, &prior, true)?;
+        self.next_prior = prior;
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
         self.ep_len.iter_mut().for_each(|l| *l = 0);
         self.noise_state.iter_mut().for_each(|e| *e = None);
@@ -605,7 +606,7 @@ impl Trainer {
                 let mut lp = -lp_const;
                 for k in 0..ACT_DIM {
                     let xi: f32 = StandardNormal.sample(&mut noise);
-                    let eps = ar1_step(last.map(|e| e[k]), xi, p.noise_correlation);
+                    let eps = ar1_step(last.map(|prev| prev[k]), xi, p.noise_correlation);
                     e[k] = eps;
                     a[k] = m[k] + std[k] * eps;
                     lp -= 0.5 * eps * eps;
@@ -706,8 +707,9 @@ impl Trainer {
                     self.priors.reset(i);
                 }
             }
-            self.next_prior = self.priors.means(&step.obs);
-            self.next_x = self.observe(&step.obs, &self.next_prior.clone(), true)?;
+            let prior = self.priors.means(&step.obs);
+            self.next_x = self.observe(&step.obs, &prior, true)?;
+            self.next_prior = prior;
         }
         let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
         let rollout_s = t0.elapsed().as_secs_f64();

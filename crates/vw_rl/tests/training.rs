@@ -44,6 +44,15 @@ fn tiny(seed: u64) -> TrainConfig {
     }
 }
 
+/// The agent's actions for two copies of the first observation of `stage`'s task `seed`.
+fn twin_actions(agent: &Agent, stage: usize, seed: u64) -> Vec<vw_env::Action> {
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(stage), &assets()).unwrap();
+    let (obs, _) = env.reset(Some(seed), ResetOptions::default()).unwrap();
+    agent
+        .act_batch(&[obs.clone(), obs], &mut agent.prior_bank(2))
+        .unwrap()
+}
+
 fn no_hook() -> impl FnMut(&vw_rl::TrainerState) {
     |_| {}
 }
@@ -82,11 +91,7 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert_eq!(ck.manifest.obs_dim, latent + 4);
 
     let agent = Agent::load(&ck_dir, &assets()).unwrap();
-    let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
-    let (obs, _) = env.reset(Some(3), ResetOptions::default()).unwrap();
-    let a = agent
-        .act_batch(&[obs.clone(), obs], &mut agent.prior_bank(2))
-        .unwrap();
+    let a = twin_actions(&agent, 1, 3);
     assert_eq!(a.len(), 2);
     assert_eq!(a[0], a[1], "the deployed policy is deterministic");
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
@@ -327,11 +332,7 @@ fn version_1_checkpoints_load_without_the_prior_input() {
 fn bundled_policy_loads_and_drives() {
     let dir = vw_rl::bundled_policy_dir(&assets());
     let agent = Agent::load(&dir, &assets()).unwrap();
-    let mut env = RockCrawlEnv::new(EnvConfig::stage(2), &assets()).unwrap();
-    let (obs, _) = env.reset(Some(5), ResetOptions::default()).unwrap();
-    let a = agent
-        .act_batch(&[obs.clone(), obs], &mut agent.prior_bank(2))
-        .unwrap();
+    let a = twin_actions(&agent, 2, 5);
     assert_eq!(a[0], a[1]);
     assert!(
         a[0].iter()
