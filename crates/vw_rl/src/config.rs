@@ -476,7 +476,15 @@ pub struct TrainConfig {
     /// Frozen SWAE encoder directory; none = the bundled one (`<assets>/swae`).
     pub encoder: Option<PathBuf>,
     /// The training environment (its `stage` is ignored: the curriculum sets the terrain).
-    /// Default [`default_training_env`].
+    /// Default the paper's, reward included (failure penalty 600). Until session 6 the
+    /// training reward charged 1800 for rolling over or leaving the map, so that a
+    /// vehicle stuck behind a rock would not learn to drive off the map instead; with the
+    /// recovering prior that was no longer the risk, and the 1800 taught PPO the opposite
+    /// habit: from the first 50 iterations to the last 50, the training episodes ending
+    /// off the map fell from 24 % to 5 % and those timing out rose from 12 % to 36 %,
+    /// while the goals went from 63 % to 58 % (seed 1; seed 2 alike). With 600 the mix
+    /// of endings stays put, and two seeds reached 49 and 50 of 100 held-out stage-4
+    /// goals against 40 and 45 (docs/results).
     pub env: EnvConfig,
     /// PPO.
     pub ppo: PpoConfig,
@@ -488,16 +496,6 @@ pub struct TrainConfig {
     pub validation: ValidationConfig,
 }
 
-/// The training environment: the paper's, except that rolling over or leaving the map
-/// costs 1800 instead of 600. With 600, a vehicle stuck behind a rock (10 per step, up to
-/// 150 steps, plus the timeout's 10 d + 100) does better by driving off the map, and PPO
-/// learns exactly that. Evaluation always uses the paper's reward.
-pub fn default_training_env() -> EnvConfig {
-    let mut env = EnvConfig::default();
-    env.reward.failure_penalty = 1800.0;
-    env
-}
-
 impl Default for TrainConfig {
     fn default() -> Self {
         Self {
@@ -505,7 +503,7 @@ impl Default for TrainConfig {
             total_steps: 800_000,
             checkpoint_every: 10,
             encoder: None,
-            env: default_training_env(),
+            env: EnvConfig::default(),
             ppo: PpoConfig::default(),
             curriculum: CurriculumConfig::default(),
             warm_start: WarmStartConfig::default(),

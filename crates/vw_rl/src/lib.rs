@@ -38,7 +38,6 @@ pub use agent::{Agent, LearnedPolicy, LearnedPolicyFactory, bundled_policy_dir};
 pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
 pub use config::{
     CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig,
-    default_training_env,
 };
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};

@@ -339,3 +339,16 @@ fn bundled_policy_loads_and_drives() {
             .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
     );
 }
+
+/// Issue 6, session 6: training uses the paper's reward (a failure penalty of 600, not the
+/// 1800 that taught PPO to trade off-map endings for timeouts), and a config saved with
+/// the old penalty keeps it when read back.
+#[test]
+fn issue_6_training_reward_is_the_papers_and_old_configs_keep_theirs() {
+    let c = TrainConfig::default();
+    assert_eq!(c.env, EnvConfig::default());
+    assert_eq!(c.env.reward.failure_penalty, 600.0);
+    let old = TrainConfig::from_toml("[env.reward]\nfailure_penalty = 1800.0\n", "old").unwrap();
+    assert_eq!(old.env.reward.failure_penalty, 1800.0);
+    assert_eq!(old.env.reward.goal_bonus, c.env.reward.goal_bonus);
+}
