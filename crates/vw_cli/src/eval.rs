@@ -28,6 +28,15 @@ pub struct EvalArgs {
     /// Stages, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
     stages: Vec<usize>,
+    /// Runs of each task (1: the paper's protocol). With more, runs after the first start
+    /// from the task's start moved by up to `--start-jitter`, and the table shows expected
+    /// successes (each task's success fraction, summed) with intervals and paired
+    /// differences against the first approach.
+    #[arg(long, default_value_t = 1)]
+    repeats: usize,
+    /// Largest start shift (m, in x and in y) and heading turn (deg) of a repeat.
+    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [0.01, 1.0])]
+    start_jitter: Vec<f32>,
     /// Base seed of the trials' start/goal set.
     #[arg(long, default_value_t = 2024)]
     seed: u64,
@@ -76,6 +85,11 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let config = EvalConfig {
         stages: args.stages.clone(),
         trials: args.trials,
+        repeats: args.repeats,
+        start_jitter: vw_eval::StartJitter {
+            position_m: args.start_jitter.first().copied().unwrap_or(0.01),
+            yaw_deg: args.start_jitter.get(1).copied().unwrap_or(1.0),
+        },
         seed: args.seed,
         env,
     };
@@ -124,7 +138,7 @@ pub fn run_eval(
     assets: &Path,
     out: &Path,
 ) -> Result<()> {
-    let total = (config.trials * config.stages.len() * approaches.len()) as u64;
+    let total = (config.trials * config.repeats * config.stages.len() * approaches.len()) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials  {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),

@@ -170,6 +170,7 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         trials: args.trials,
         seed: args.eval_seed,
         env: vw_env::EnvConfig::default(),
+        ..EvalConfig::default()
     };
     run_eval(&eval, &approaches, assets, &args.out)?;
     timing.eval_s = t.elapsed().as_secs_f64();

@@ -92,6 +92,32 @@ fn eval_writes_the_table_and_rejects_unknown_approaches() {
         out.to_str().unwrap(),
     ]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("stage"));
+    let bad = vw(&[
+        "eval",
+        "--repeats",
+        "0",
+        "--trials",
+        "1",
+        "--stages",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("repeats"));
+    let bad = vw(&[
+        "eval",
+        "--repeats",
+        "2",
+        "--start-jitter",
+        "0.01,-1",
+        "--trials",
+        "1",
+        "--stages",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("start_jitter"));
 }
 
 #[test]

@@ -9,8 +9,9 @@ use vw_terrain::Heightmap;
 
 use crate::approach::PolicyFactory;
 use crate::error::{EvalError, Result};
+use crate::jitter::StartJitter;
 use crate::paper::{PaperCell, paper_cell};
-use crate::trial::{TrialResult, run_trial};
+use crate::trial::{TrialResult, run_repeat};
 
 /// What to evaluate. Defaults: the paper's protocol, 4 stages x 25 trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -18,8 +19,14 @@ use crate::trial::{TrialResult, run_trial};
 pub struct EvalConfig {
     /// Stages to run (1-based). Default `[1, 2, 3, 4]`.
     pub stages: Vec<usize>,
-    /// Trials per stage. Default 25.
+    /// Trials (tasks) per stage. Default 25.
     pub trials: usize,
+    /// Runs of each task. Default 1, the paper's protocol. With more, each task's
+    /// outcome becomes a success probability: repeat `r > 0` starts from the task's start
+    /// moved by `start_jitter`.
+    pub repeats: usize,
+    /// How far a repeat may move the start. Default 1 cm and 1 deg.
+    pub start_jitter: StartJitter,
     /// Base seed of the trials' tasks (distinct from any training seed). Default 2024.
     pub seed: u64,
     /// The environment (its `stage` is set per stage).
@@ -31,6 +38,8 @@ impl Default for EvalConfig {
         Self {
             stages: vec![1, 2, 3, 4],
             trials: 25,
+            repeats: 1,
+            start_jitter: StartJitter::default(),
             seed: 2024,
             env: EnvConfig::default(),
         }
@@ -52,6 +61,13 @@ impl EvalConfig {
                 reason: "must be > 0".into(),
             });
         }
+        if self.repeats == 0 {
+            return Err(EvalError::InvalidConfig {
+                field: "repeats",
+                reason: "must be > 0".into(),
+            });
+        }
+        self.start_jitter.validate()?;
         if self.stages.is_empty() {
             return Err(EvalError::InvalidConfig {
                 field: "stages",
@@ -67,10 +83,14 @@ impl EvalConfig {
 pub struct StageResult {
     /// 1-based stage.
     pub stage: usize,
-    /// Successful trials.
+    /// Successful runs.
     pub successes: usize,
-    /// Trials run.
+    /// Runs: tasks x repeats.
     pub trials: usize,
+    /// Tasks (distinct start/goal pairs).
+    pub tasks: usize,
+    /// Runs of each task.
+    pub repeats: usize,
     /// Mean traversal time of the successful trials (s); `None` without success.
     pub mean_time_s: Option<f32>,
     /// Mean over trials of each trial's mean |roll| (deg).
@@ -83,12 +103,59 @@ pub struct StageResult {
     pub faults: usize,
     /// The paper's numbers for this approach and stage, if any.
     pub paper: Option<PaperCell>,
-    /// Every trial.
+    /// Every run, ordered by task, then repeat.
     pub trial_results: Vec<TrialResult>,
 }
 
+/// Expected successes out of the stage's tasks and a 95 % interval for it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExpectedSuccesses {
+    /// Sum over tasks of the task's success fraction over its repeats.
+    pub mean: f64,
+    /// Lower end: normal approximation over tasks (the repeats of one task are not
+    /// independent draws, so the tasks are the sampling unit).
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
 impl StageResult {
-    fn from_trials(approach: &str, stage: usize, trial_results: Vec<TrialResult>) -> Self {
+    /// Each task's success fraction over its repeats, by task index.
+    pub fn task_success(&self) -> Vec<f64> {
+        let mut wins = vec![0usize; self.tasks];
+        let mut runs = vec![0usize; self.tasks];
+        for t in &self.trial_results {
+            if let (Some(w), Some(r)) = (wins.get_mut(t.index), runs.get_mut(t.index)) {
+                *w += usize::from(t.success);
+                *r += 1;
+            }
+        }
+        wins.iter()
+            .zip(&runs)
+            .map(|(&w, &r)| w as f64 / r.max(1) as f64)
+            .collect()
+    }
+
+    /// Expected successes out of `tasks`, with a 95 % interval over tasks.
+    pub fn expected_successes(&self) -> ExpectedSuccesses {
+        let p = self.task_success();
+        let n = p.len().max(1) as f64;
+        let mean = p.iter().sum::<f64>() / n;
+        let var = p.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        let half = 1.959_964 * (var / n).sqrt();
+        ExpectedSuccesses {
+            mean: mean * n,
+            low: ((mean - half) * n).max(0.0),
+            high: ((mean + half) * n).min(n),
+        }
+    }
+
+    fn from_trials(
+        approach: &str,
+        stage: usize,
+        tasks: usize,
+        trial_results: Vec<TrialResult>,
+    ) -> Self {
         let n = trial_results.len().max(1) as f32;
         let successes: Vec<&TrialResult> = trial_results.iter().filter(|t| t.success).collect();
         let mean_time_s = (!successes.is_empty())
@@ -97,6 +164,8 @@ impl StageResult {
             stage,
             successes: successes.len(),
             trials: trial_results.len(),
+            tasks,
+            repeats: trial_results.len() / tasks.max(1),
             mean_time_s,
             mean_abs_roll_deg: trial_results
                 .iter()
@@ -164,19 +233,30 @@ pub fn evaluate(
         };
         let terrain = env_cfg.build_terrain(assets)?;
         for (approach, out) in approaches.iter().zip(results.iter_mut()) {
-            let trials: Vec<TrialResult> = (0..config.trials)
+            let trials: Vec<TrialResult> = (0..config.trials * config.repeats)
                 .into_par_iter()
-                .map(|i| {
+                .map(|run| {
+                    let (i, repeat) = (run / config.repeats, run % config.repeats);
                     let mut env = RockCrawlEnv::with_terrain(env_cfg.clone(), &terrain)?;
                     let mut policy = approach.make();
-                    let result =
-                        run_trial(&mut env, policy.as_mut(), i, config.trial_seed(stage, i));
+                    let result = run_repeat(
+                        &mut env,
+                        policy.as_mut(),
+                        i,
+                        config.trial_seed(stage, i),
+                        repeat,
+                        &config.start_jitter,
+                    );
                     progress();
                     result
                 })
                 .collect::<Result<_>>()?;
-            out.stages
-                .push(StageResult::from_trials(&out.name, stage, trials));
+            out.stages.push(StageResult::from_trials(
+                &out.name,
+                stage,
+                config.trials,
+                trials,
+            ));
         }
         terrains.push((stage, terrain));
     }

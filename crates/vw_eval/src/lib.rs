@@ -5,13 +5,17 @@
 mod approach;
 mod error;
 mod evaluate;
+mod jitter;
 mod paper;
 mod report;
 mod trial;
 
 pub use approach::{Naive, Optimistic, OptimisticRecovery, PolicyFactory};
 pub use error::{EvalError, Result};
-pub use evaluate::{ApproachResult, EvalConfig, EvalReport, StageResult, evaluate};
+pub use evaluate::{
+    ApproachResult, EvalConfig, EvalReport, ExpectedSuccesses, StageResult, evaluate,
+};
+pub use jitter::StartJitter;
 pub use paper::{PAPER_BEST_REWARD, PAPER_TABLE, PaperCell, paper_cell};
 pub use report::{ReportFiles, csv, markdown, write_report};
-pub use trial::{TrialResult, run_trial};
+pub use trial::{TrialResult, run_repeat, run_trial};

@@ -9,11 +9,13 @@ use vw_terrain::Heightmap;
 use vw_viz::{Overlay, ReliefFigure};
 
 use crate::error::{Result, io_err};
-use crate::evaluate::{EvalReport, StageResult};
+use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult};
 use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 
 /// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
-/// {"trials", "successes", "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}}]}`.
+/// {"trials", "successes", "tasks", "repeats", "expected_successes": {"mean", "low",
+/// "high"}, "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}}]}`; `trials` and
+/// `successes` count runs (tasks x repeats).
 /// Approaches are keyed in sorted order and nothing time-dependent is written, so the
 /// same seed gives the same file byte for byte.
 #[derive(Debug, Serialize)]
@@ -35,6 +37,9 @@ struct JsonStage {
 struct JsonCell {
     trials: usize,
     successes: usize,
+    tasks: usize,
+    repeats: usize,
+    expected_successes: ExpectedSuccesses,
     mean_time_s: Option<f32>,
     mean_roll_deg: f32,
     mean_pitch_deg: f32,
@@ -123,6 +128,9 @@ fn json_cell(s: &StageResult) -> JsonCell {
     JsonCell {
         trials: s.trials,
         successes: s.successes,
+        tasks: s.tasks,
+        repeats: s.repeats,
+        expected_successes: s.expected_successes(),
         mean_time_s: s.mean_time_s,
         mean_roll_deg: s.mean_abs_roll_deg,
         mean_pitch_deg: s.mean_abs_pitch_deg,
@@ -165,33 +173,68 @@ fn table_header(md: &mut String, stages: &[usize]) {
     md.push('\n');
 }
 
+/// `"21.4/25, 3.10 s, 5.12/4.80"`: expected successes out of the tasks when each task
+/// ran several times.
+fn expected_cell_text(s: &StageResult) -> String {
+    let t = s
+        .mean_time_s
+        .map_or("-".to_string(), |t| format!("{t:.2} s"));
+    format!(
+        "{:.1}/{}, {t}, {:.2}/{:.2}",
+        s.expected_successes().mean,
+        s.tasks,
+        s.mean_abs_roll_deg,
+        s.mean_abs_pitch_deg
+    )
+}
+
 /// Table I: successes, mean time of successes, mean |roll|/|pitch| in degrees.
 pub fn markdown(report: &EvalReport) -> String {
     let stages: Vec<usize> = report.config.stages.clone();
+    let repeated = report.config.repeats > 1;
     let mut md = String::new();
     let _ = writeln!(md, "# Evaluation: the paper's Table I\n");
-    let _ = writeln!(
-        md,
-        "{} trials per stage, seed {}, same start/goal set for every approach. Cells: successes, \
-         mean traversal time of the successful trials, mean |roll| / |pitch| (deg). Rows marked \
-         *paper* are the paper's own numbers.\n",
-        report.config.trials, report.config.seed
-    );
+    if repeated {
+        let j = &report.config.start_jitter;
+        let _ = writeln!(
+            md,
+            "{} tasks per stage, seed {}, same start/goal set for every approach; each task run {} \
+             times, the first from its own start, the others from starts moved by up to {} m in x \
+             and y and {} deg in heading. Cells: expected successes (each task's success \
+             fraction over its runs, summed over tasks), mean traversal time of the successful \
+             runs, mean |roll| / |pitch| (deg) over all runs. Rows marked *paper* are the \
+             paper's own numbers.\n",
+            report.config.trials,
+            report.config.seed,
+            report.config.repeats,
+            j.position_m,
+            j.yaw_deg
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "{} trials per stage, seed {}, same start/goal set for every approach. Cells: successes, \
+             mean traversal time of the successful trials, mean |roll| / |pitch| (deg). Rows marked \
+             *paper* are the paper's own numbers.\n",
+            report.config.trials, report.config.seed
+        );
+    }
     table_header(&mut md, &stages);
     for a in &report.approaches {
         let _ = write!(md, "| {} |", a.name);
         for s in &a.stages {
-            let _ = write!(
-                md,
-                " {} |",
+            let text = if repeated {
+                expected_cell_text(s)
+            } else {
                 cell_text(
                     s.successes,
                     s.trials,
                     s.mean_time_s,
                     s.mean_abs_roll_deg,
-                    s.mean_abs_pitch_deg
+                    s.mean_abs_pitch_deg,
                 )
-            );
+            };
+            let _ = write!(md, " {text} |");
         }
         md.push('\n');
         if stages.iter().any(|&s| paper_cell(&a.name, s).is_some()) {
@@ -235,12 +278,87 @@ pub fn markdown(report: &EvalReport) -> String {
         let _ = write!(md, " {v} |");
     }
     md.push('\n');
+    if repeated {
+        repeated_tables(&mut md, report, &stages);
+    } else {
+        wilson_table(&mut md, report, &stages);
+    }
+    let faults: usize = report
+        .approaches
+        .iter()
+        .flat_map(|a| &a.stages)
+        .map(|s| s.faults)
+        .sum();
+    let _ = writeln!(
+        md,
+        "\nPhysics faults: {faults}. Trajectory plots: `plots/stage<k>_<approach>.png`."
+    );
+    md
+}
+
+/// With repeats: the expected successes' intervals, and each approach against the first
+/// one on the same tasks.
+fn repeated_tables(md: &mut String, report: &EvalReport, stages: &[usize]) {
+    let _ = writeln!(
+        md,
+        "\nExpected successes with a 95 % interval over tasks (how far another set of tasks \
+         may land):\n"
+    );
+    table_header(md, stages);
+    for a in &report.approaches {
+        let _ = write!(md, "| {} |", a.name);
+        for s in &a.stages {
+            let e = s.expected_successes();
+            let _ = write!(md, " {:.1} ({:.1}-{:.1}) |", e.mean, e.low, e.high);
+        }
+        md.push('\n');
+    }
+    let Some((first, others)) = report.approaches.split_first() else {
+        return;
+    };
+    if others.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n{} minus each other approach, task by task on the same tasks: the difference of \
+         expected successes with its paired 95 % interval (an interval clear of 0 orders the \
+         two):\n",
+        first.name
+    );
+    table_header(md, stages);
+    for other in others {
+        let _ = write!(md, "| {} - {} |", first.name, other.name);
+        for (mine, theirs) in first.stages.iter().zip(&other.stages) {
+            let (mean, half) = paired_difference(&mine.task_success(), &theirs.task_success());
+            let _ = write!(
+                md,
+                " {mean:+.1} ({:+.1} to {:+.1}) |",
+                mean - half,
+                mean + half
+            );
+        }
+        md.push('\n');
+    }
+}
+
+/// Sum over tasks of `a - b`, and the half-width of its 95 % normal interval.
+pub fn paired_difference(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let n = d.len().max(1) as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean * n, 1.959_964 * (var / n).sqrt() * n)
+}
+
+/// Without repeats: each success rate with its Wilson interval.
+fn wilson_table(md: &mut String, report: &EvalReport, stages: &[usize]) {
     let _ = writeln!(
         md,
         "\nSuccess rate with its 95 % Wilson interval (how far a rerun on other start/goal \
          sets may land; two approaches whose intervals overlap are not shown apart):\n"
     );
-    table_header(&mut md, &stages);
+    table_header(md, stages);
     for a in &report.approaches {
         let _ = write!(md, "| {} |", a.name);
         for s in &a.stages {
@@ -256,24 +374,14 @@ pub fn markdown(report: &EvalReport) -> String {
         }
         md.push('\n');
     }
-    let faults: usize = report
-        .approaches
-        .iter()
-        .flat_map(|a| &a.stages)
-        .map(|s| s.faults)
-        .sum();
-    let _ = writeln!(
-        md,
-        "\nPhysics faults: {faults}. Trajectory plots: `plots/stage<k>_<approach>.png`."
-    );
-    md
 }
 
 /// One row per approach and stage, ours beside the paper's.
 pub fn csv(report: &EvalReport) -> String {
     let mut out = String::from(
         "approach,stage,successes,trials,mean_time_s,mean_abs_roll_deg,mean_abs_pitch_deg,mean_return,faults,\
-         paper_successes,paper_mean_time_s,paper_mean_abs_roll_deg,paper_mean_abs_pitch_deg\n",
+         paper_successes,paper_mean_time_s,paper_mean_abs_roll_deg,paper_mean_abs_pitch_deg,\
+         tasks,repeats,expected_successes\n",
     );
     for a in &report.approaches {
         for s in &a.stages {
@@ -286,7 +394,7 @@ pub fn csv(report: &EvalReport) -> String {
             });
             let _ = writeln!(
                 out,
-                "{},{},{},{},{t},{:.3},{:.3},{:.1},{},{p}",
+                "{},{},{},{},{t},{:.3},{:.3},{:.1},{},{p},{},{},{:.3}",
                 a.name,
                 s.stage,
                 s.successes,
@@ -294,7 +402,10 @@ pub fn csv(report: &EvalReport) -> String {
                 s.mean_abs_roll_deg,
                 s.mean_abs_pitch_deg,
                 s.mean_return,
-                s.faults
+                s.faults,
+                s.tasks,
+                s.repeats,
+                s.expected_successes().mean
             );
         }
     }
@@ -344,7 +455,18 @@ fn trajectory_figure<'a>(
 
 #[cfg(test)]
 mod tests {
-    use super::wilson_interval;
+    use super::{paired_difference, wilson_interval};
+
+    #[test]
+    fn paired_difference_sums_the_task_differences_with_a_paired_interval() {
+        // Differences 0.5, 0.0, 1.0, 0.5: sum 2.0; mean 0.5, sample sd sqrt(1/6), so the
+        // half-width is 1.96 * sqrt(1/6) / 2 * 4 = 1.6003.
+        let (sum, half) = paired_difference(&[1.0, 0.5, 1.0, 0.5], &[0.5, 0.5, 0.0, 0.0]);
+        assert!((sum - 2.0).abs() < 1e-12, "{sum}");
+        assert!((half - 1.6003).abs() < 1e-3, "{half}");
+        // The same tasks won equally often: no difference and no spread.
+        assert_eq!(paired_difference(&[0.5, 1.0], &[0.5, 1.0]), (0.0, 0.0));
+    }
 
     #[test]
     fn wilson_interval_matches_the_textbook_values() {

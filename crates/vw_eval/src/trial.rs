@@ -4,12 +4,15 @@ use serde::Serialize;
 use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination};
 
 use crate::error::Result;
+use crate::jitter::StartJitter;
 
 /// How one trial went.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialResult {
-    /// Index of the trial within its stage.
+    /// Index of the trial (its task) within its stage.
     pub index: usize,
+    /// Which run of the task this is (0: the task as drawn; see `StartJitter`).
+    pub repeat: usize,
     /// Seed the env was reset with (the same for every approach).
     pub seed: u64,
     /// Start and goal.
@@ -37,7 +40,28 @@ pub fn run_trial(
     index: usize,
     seed: u64,
 ) -> Result<TrialResult> {
-    let (mut obs, info) = env.reset(Some(seed), ResetOptions::default())?;
+    run_repeat(env, policy, index, seed, 0, &StartJitter::default())
+}
+
+/// Runs repeat `repeat` of trial `index`: the task `reset(seed)` draws, its start moved
+/// by `jitter` (not at all for repeat 0).
+pub fn run_repeat(
+    env: &mut RockCrawlEnv,
+    policy: &mut dyn Policy,
+    index: usize,
+    seed: u64,
+    repeat: usize,
+    jitter: &StartJitter,
+) -> Result<TrialResult> {
+    let options = if repeat == 0 {
+        ResetOptions::default()
+    } else {
+        let (_, drawn) = env.reset(Some(seed), ResetOptions::default())?;
+        ResetOptions {
+            task: Some(jitter.apply(drawn.task, seed, repeat)),
+        }
+    };
+    let (mut obs, info) = env.reset(Some(seed), options)?;
     policy.reset();
     let mut path = vec![(info.position[0], info.position[1])];
     let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
@@ -52,6 +76,7 @@ pub fn run_trial(
         if step.terminated || step.truncated {
             return Ok(TrialResult {
                 index,
+                repeat,
                 seed,
                 task: info.task,
                 success: step.info.success,

@@ -18,6 +18,7 @@ fn flat_config(trials: usize) -> EvalConfig {
         trials,
         seed: 7,
         env,
+        ..EvalConfig::default()
     }
 }
 
@@ -68,6 +69,7 @@ fn reports_are_byte_identical_for_the_same_seed_and_have_the_documented_shape() 
         trials: 3,
         seed: 11,
         env: EnvConfig::default(),
+        ..EvalConfig::default()
     };
     let write = || {
         let (report, terrains) = evaluate(&cfg, &approaches, &asset_dir(), &|| {}).unwrap();
@@ -107,21 +109,22 @@ fn reports_are_byte_identical_for_the_same_seed_and_have_the_documented_shape() 
     );
 }
 
-/// Stage 3, trial 11 of the default evaluation (seed 2024): the optimistic planner wedges
+/// Stage 4, trial 15 of the default evaluation (seed 2024): the optimistic planner wedges
 /// against a rock and stands still for the rest of the 15 s; backing out and turning away
 /// frees it and it reaches the goal. (Picked from the bundled table's trials; should the
-/// course or the physics change, pick another trial where the two differ so.)
+/// course or the physics change, pick another trial where the two differ so. Until the
+/// session-7 course it was stage 3, trial 11.)
 #[test]
-fn recovery_frees_the_optimistic_planner_stuck_on_stage3_trial_11() {
+fn recovery_frees_the_optimistic_planner_stuck_on_stage4_trial_15() {
     let config = EvalConfig {
-        stages: vec![3],
+        stages: vec![4],
         ..EvalConfig::default()
     };
-    let seed = config.trial_seed(3, 11);
-    let env_cfg = EnvConfig::stage(3);
+    let seed = config.trial_seed(4, 15);
+    let env_cfg = EnvConfig::stage(4);
     let run = |factory: &dyn PolicyFactory| {
         let mut env = vw_env::RockCrawlEnv::new(env_cfg.clone(), &asset_dir()).unwrap();
-        vw_eval::run_trial(&mut env, factory.make().as_mut(), 11, seed).unwrap()
+        vw_eval::run_trial(&mut env, factory.make().as_mut(), 15, seed).unwrap()
     };
     let plain = run(&Optimistic::default());
     assert!(!plain.success && plain.termination.is_none(), "{plain:?}");
@@ -132,4 +135,70 @@ fn recovery_frees_the_optimistic_planner_stuck_on_stage3_trial_11() {
 
     let recovering = run(&OptimisticRecovery::default());
     assert!(recovering.success, "{:?}", recovering.termination);
+}
+
+/// `repeats`: each task runs several times, the first from its own start and the others
+/// from starts moved within `start_jitter`; the report turns the runs into expected
+/// successes per task set.
+#[test]
+fn repeats_run_each_task_from_nearby_starts_and_report_expected_successes() {
+    let opt = Optimistic::default();
+    let approaches: [&dyn PolicyFactory; 1] = [&opt];
+    let once = flat_config(2);
+    let cfg = EvalConfig {
+        repeats: 3,
+        ..flat_config(2)
+    };
+    let (single, _) = evaluate(&once, &approaches, &asset_dir(), &|| {}).unwrap();
+    let (report, terrains) = evaluate(&cfg, &approaches, &asset_dir(), &|| {}).unwrap();
+    let s = &report.approaches[0].stages[0];
+    assert_eq!((s.tasks, s.repeats, s.trials), (2, 3, 6));
+    let first = &single.approaches[0].stages[0].trial_results;
+    for (k, run) in s.trial_results.iter().enumerate() {
+        assert_eq!((run.index, run.repeat), (k / 3, k % 3));
+        let task = first[run.index].task;
+        assert_eq!(run.task.goal, task.goal);
+        let shift = (run.task.start.x - task.start.x).hypot(run.task.start.y - task.start.y);
+        if run.repeat == 0 {
+            // Repeat 0 is the paper's single run, bit for bit.
+            assert_eq!(run, &first[run.index]);
+        } else {
+            assert!(shift > 0.0 && shift <= 0.01 * 2f32.sqrt() + 1e-6, "{shift}");
+        }
+    }
+    // Flat ground: every run succeeds, so 2 of 2 expected, with no spread.
+    let e = s.expected_successes();
+    assert_eq!((e.mean, e.low, e.high), (2.0, 2.0, 2.0));
+    let dir = tempfile::tempdir().unwrap();
+    let files = write_report(&report, &terrains, dir.path()).unwrap();
+    let md = std::fs::read_to_string(&files.markdown).unwrap();
+    assert!(md.contains("| optimistic | 2.0/2, "), "{md}");
+    assert!(
+        md.contains("Expected successes with a 95 % interval"),
+        "{md}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
+    let cell = &json["stages"][0]["results"]["optimistic"];
+    assert_eq!(
+        (cell["tasks"].as_u64(), cell["repeats"].as_u64()),
+        (Some(2), Some(3))
+    );
+    assert_eq!(cell["expected_successes"]["mean"].as_f64(), Some(2.0));
+
+    let none = EvalConfig {
+        repeats: 0,
+        ..flat_config(2)
+    };
+    let err = evaluate(&none, &approaches, &asset_dir(), &|| {}).unwrap_err();
+    assert!(err.to_string().contains("repeats"), "{err}");
+    let nan = EvalConfig {
+        start_jitter: vw_eval::StartJitter {
+            position_m: f32::NAN,
+            yaw_deg: 1.0,
+        },
+        ..flat_config(2)
+    };
+    let err = evaluate(&nan, &approaches, &asset_dir(), &|| {}).unwrap_err();
+    assert!(err.to_string().contains("start_jitter"), "{err}");
 }

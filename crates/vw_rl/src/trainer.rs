@@ -496,6 +496,7 @@ impl Trainer {
             trials: v.trials.max(1),
             seed: v.seed,
             env,
+            ..vw_eval::EvalConfig::default()
         };
         let net = self.model()?.valid();
         let agent = crate::agent::Agent::from_parts(
