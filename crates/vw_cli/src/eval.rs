@@ -35,8 +35,8 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 1)]
     repeats: usize,
     /// Largest start shift (m, in x and in y) and heading turn (deg) of a repeat.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [0.01, 1.0])]
-    start_jitter: Vec<f32>,
+    #[arg(long, default_value = "0.01,1", value_parser = parse_start_jitter, allow_hyphen_values = true)]
+    start_jitter: vw_eval::StartJitter,
     /// Base seed of the trials' start/goal set.
     #[arg(long, default_value_t = 2024)]
     seed: u64,
@@ -52,6 +52,24 @@ pub struct EvalArgs {
     /// `runs/train/checkpoint`); default the bundled one, `<assets>/policy`.
     #[arg(long)]
     policy: Option<PathBuf>,
+}
+
+/// `"POSITION_M,YAW_DEG"`, e.g. `0.01,1`; the range check is `StartJitter::validate`'s.
+fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitter, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [position, yaw] = parts.as_slice() else {
+        return Err(format!(
+            "expected POSITION_M,YAW_DEG (e.g. 0.01,1), got `{text}`"
+        ));
+    };
+    let number = |s: &str| {
+        s.parse::<f32>()
+            .map_err(|e| format!("`{s}` in `{text}` is not a number: {e}"))
+    };
+    Ok(vw_eval::StartJitter {
+        position_m: number(position)?,
+        yaw_deg: number(yaw)?,
+    })
 }
 
 /// Loads the agent in `dir` (default the bundled policy) with a message that says where
@@ -86,10 +104,7 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
         stages: args.stages.clone(),
         trials: args.trials,
         repeats: args.repeats,
-        start_jitter: vw_eval::StartJitter {
-            position_m: args.start_jitter.first().copied().unwrap_or(0.01),
-            yaw_deg: args.start_jitter.get(1).copied().unwrap_or(1.0),
-        },
+        start_jitter: args.start_jitter,
         seed: args.seed,
         env,
     };

@@ -117,7 +117,26 @@ fn eval_writes_the_table_and_rejects_unknown_approaches() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("start_jitter"));
+    assert!(
+        !bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("start_jitter"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let bad = vw(&[
+        "eval",
+        "--start-jitter",
+        "0.01",
+        "--trials",
+        "1",
+        "--stages",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !bad.status.success()
+            && String::from_utf8_lossy(&bad.stderr).contains("POSITION_M,YAW_DEG")
+    );
 }
 
 #[test]
