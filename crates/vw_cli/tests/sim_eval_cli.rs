@@ -92,51 +92,21 @@ fn eval_writes_the_table_and_rejects_unknown_approaches() {
         out.to_str().unwrap(),
     ]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("stage"));
-    let bad = vw(&[
-        "eval",
-        "--repeats",
-        "0",
-        "--trials",
-        "1",
-        "--stages",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("repeats"));
-    let bad = vw(&[
-        "eval",
-        "--repeats",
-        "2",
-        "--start-jitter",
-        "0.01,-1",
-        "--trials",
-        "1",
-        "--stages",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        !bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("start_jitter"),
-        "{}",
-        String::from_utf8_lossy(&bad.stderr)
-    );
-    let bad = vw(&[
-        "eval",
-        "--start-jitter",
-        "0.01",
-        "--trials",
-        "1",
-        "--stages",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        !bad.status.success()
-            && String::from_utf8_lossy(&bad.stderr).contains("POSITION_M,YAW_DEG")
-    );
+    // One stage-1 trial with `extra` options, which must fail: its stderr.
+    let rejected = |extra: &[&str]| {
+        let mut args = vec!["eval", "--trials", "1", "--stages", "1", "--out"];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let run = vw(&args);
+        assert!(!run.status.success(), "{extra:?} was accepted");
+        String::from_utf8_lossy(&run.stderr).into_owned()
+    };
+    let stderr = rejected(&["--repeats", "0"]);
+    assert!(stderr.contains("repeats"), "{stderr}");
+    let stderr = rejected(&["--repeats", "2", "--start-jitter", "0.01,-1"]);
+    assert!(stderr.contains("start_jitter"), "{stderr}");
+    let stderr = rejected(&["--start-jitter", "0.01"]);
+    assert!(stderr.contains("POSITION_M,YAW_DEG"), "{stderr}");
 }
 
 #[test]

@@ -140,9 +140,7 @@ impl StageResult {
     pub fn expected_successes(&self) -> ExpectedSuccesses {
         let p = self.task_success();
         let n = p.len().max(1) as f64;
-        let mean = p.iter().sum::<f64>() / n;
-        let var = p.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-        let half = 1.959_964 * (var / n).sqrt();
+        let (mean, half) = mean_with_interval(&p);
         ExpectedSuccesses {
             mean: mean * n,
             low: ((mean - half) * n).max(0.0),
@@ -186,6 +184,15 @@ impl StageResult {
             trial_results,
         }
     }
+}
+
+/// The mean of per-task values and the half-width of its 95 % normal interval, the
+/// tasks being the sampling unit.
+pub(crate) fn mean_with_interval(values: &[f64]) -> (f64, f64) {
+    let n = values.len().max(1) as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, 1.959_964 * (var / n).sqrt())
 }
 
 /// One approach across the stages.

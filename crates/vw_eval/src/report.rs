@@ -9,7 +9,7 @@ use vw_terrain::Heightmap;
 use vw_viz::{Overlay, ReliefFigure};
 
 use crate::error::{Result, io_err};
-use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult};
+use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult, mean_with_interval};
 use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 
 /// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
@@ -346,9 +346,8 @@ fn repeated_tables(md: &mut String, report: &EvalReport, stages: &[usize]) {
 pub fn paired_difference(a: &[f64], b: &[f64]) -> (f64, f64) {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
     let n = d.len().max(1) as f64;
-    let mean = d.iter().sum::<f64>() / n;
-    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    (mean * n, 1.959_964 * (var / n).sqrt() * n)
+    let (mean, half) = mean_with_interval(&d);
+    (mean * n, half * n)
 }
 
 /// Without repeats: each success rate with its Wilson interval.

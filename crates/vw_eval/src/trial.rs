@@ -1,7 +1,9 @@
 //! One trial: one policy drives one seeded task to its end.
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination};
+use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task};
 
 use crate::error::Result;
 use crate::jitter::StartJitter;
@@ -56,9 +58,14 @@ pub fn run_repeat(
     let options = if repeat == 0 {
         ResetOptions::default()
     } else {
-        let (_, drawn) = env.reset(Some(seed), ResetOptions::default())?;
+        // The draw `reset(seed)` makes, without spawning the vehicle for it.
+        let drawn = sample_task(
+            env.terrain(),
+            &env.config().task,
+            &mut ChaCha8Rng::seed_from_u64(seed),
+        )?;
         ResetOptions {
-            task: Some(jitter.apply(drawn.task, seed, repeat)),
+            task: Some(jitter.apply(drawn, seed, repeat)),
         }
     };
     let (mut obs, info) = env.reset(Some(seed), options)?;
