@@ -35,7 +35,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 1)]
     repeats: usize,
     /// Largest start shift (m, in x and in y) and heading turn (deg) of a repeat.
-    #[arg(long, default_value = "0.01,1", value_parser = parse_start_jitter, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = vw_eval::StartJitter::default(), value_parser = parse_start_jitter, allow_hyphen_values = true)]
     start_jitter: vw_eval::StartJitter,
     /// Base seed of the trials' start/goal set.
     #[arg(long, default_value_t = 2024)]

@@ -33,6 +33,13 @@ impl Default for StartJitter {
     }
 }
 
+/// `POSITION_M,YAW_DEG`, e.g. `0.01,1`: the form the CLI's `--start-jitter` reads.
+impl std::fmt::Display for StartJitter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{}", self.position_m, self.yaw_deg)
+    }
+}
+
 impl StartJitter {
     /// Both bounds finite and non-negative.
     pub fn validate(&self) -> Result<()> {
@@ -126,5 +133,7 @@ mod tests {
             assert!(j.validate().is_err(), "{bad}");
         }
         assert!(StartJitter::default().validate().is_ok());
+        // The CLI's `--start-jitter` default is this text.
+        assert_eq!(StartJitter::default().to_string(), "0.01,1");
     }
 }

@@ -14,7 +14,8 @@ use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
 use crate::normalize::RunningMeanStd;
 use crate::prior::{ActionPrior, PriorBank};
-use crate::trainer::{ACT_DIM, load_encoder, to_env_action, to_vec};
+use crate::tensors::to_vec;
+use crate::trainer::{ACT_DIM, load_encoder, to_env_action};
 
 /// Where the bundled trained policy lives inside an asset directory.
 pub fn bundled_policy_dir(assets: &Path) -> PathBuf {

@@ -31,6 +31,7 @@ pub mod noise;
 pub mod normalize;
 pub mod prior;
 pub mod record;
+mod tensors;
 pub mod trainer;
 pub mod warm_start;
 

@@ -1,16 +1,15 @@
-//! PPO training, top to bottom: rollout on the vector env, GAE, clipped-surrogate epochs,
-//! curriculum, log and checkpoints.
+//! PPO training, top to bottom: rollout on the vector env, GAE, clipped-surrogate epochs
+//! (`trainer/update.rs`), curriculum, validation (`trainer/validation.rs`), log and checkpoints.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use burn::module::{Module, ModuleVisitor, Param};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::module::Module;
+use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::tensor::Device;
 use rand::SeedableRng;
-use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -24,15 +23,19 @@ use crate::envs::{TrainingEnvs, mix_seed};
 use crate::error::{Result, RlError};
 use crate::features::FeatureExtractor;
 use crate::gae::{GaeInput, compute_gae};
-use crate::loss::{
-    HALF_LN_2PI, LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss,
-};
+use crate::loss::HALF_LN_2PI;
 use crate::network::ActorCritic;
 use crate::noise::ar1_step;
 use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::prior::PriorBank;
 use crate::record::IterationRecord;
+use crate::tensors::{tensor2, to_vec};
 use crate::warm_start::WarmStartSummary;
+
+mod update;
+mod validation;
+
+pub use validation::{BEST_DIR, Validation};
 
 /// ChaCha8 stream of the action noise.
 pub const NOISE_STREAM: u64 = 40;
@@ -83,68 +86,6 @@ pub struct TrainerState {
     pub best_iteration: Option<usize>,
 }
 
-/// One validation of the deterministic policy.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Validation {
-    /// Iterations completed when it ran.
-    pub iteration: usize,
-    /// Goals per stage.
-    pub successes: Vec<usize>,
-    /// Mean return (paper's reward) over all trials.
-    pub mean_return: f32,
-}
-
-impl Validation {
-    /// Ordering key: total goals, then mean return.
-    fn score(&self) -> (usize, f32) {
-        (self.successes.iter().sum(), self.mean_return)
-    }
-}
-
-/// Directory of the best validated policy inside a run directory.
-pub const BEST_DIR: &str = "best";
-
-/// Sums squared gradients over a module's parameters.
-struct GradNorm<'a> {
-    grads: &'a GradientsParams,
-    sum_sq: f64,
-}
-
-impl ModuleVisitor for GradNorm<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        if let Some(g) = self.grads.get::<D>(param.id) {
-            self.sum_sq += f64::from(g.square().sum().into_scalar::<f32>());
-        }
-    }
-}
-
-/// Multiplies every gradient by `scale`.
-struct GradScale<'a> {
-    grads: &'a mut GradientsParams,
-    scale: f32,
-}
-
-impl ModuleVisitor for GradScale<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        if let Some(g) = self.grads.remove::<D>(param.id) {
-            self.grads.register(param.id, g.mul_scalar(self.scale));
-        }
-    }
-}
-
-/// Clips the global gradient norm to `max_norm` (PyTorch's `clip_grad_norm_`); returns the
-/// norm before clipping.
-fn clip_global_norm(model: &ActorCritic, grads: &mut GradientsParams, max_norm: f32) -> f32 {
-    let mut norm = GradNorm { grads, sum_sq: 0.0 };
-    model.visit(&mut norm);
-    let total = norm.sum_sq.sqrt() as f32;
-    let scale = max_norm / (total + 1e-6);
-    if scale < 1.0 {
-        model.visit(&mut GradScale { grads, scale });
-    }
-    total
-}
-
 /// One rollout, `T x N` row-major.
 struct Rollout {
     obs: Vec<f32>,
@@ -157,41 +98,6 @@ struct Rollout {
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     final_values: Vec<f32>,
-}
-
-/// Per-minibatch diagnostics, averaged over the update.
-#[derive(Debug, Default, Clone, Copy)]
-struct UpdateStats {
-    policy: f64,
-    value: f64,
-    entropy: f64,
-    approx_kl: f64,
-    old_approx_kl: f64,
-    clipfrac: f64,
-    grad_norm: f64,
-    n: usize,
-    samples: usize,
-}
-
-pub(crate) fn tensor1(v: Vec<f32>, device: &Device) -> Tensor<1> {
-    let n = v.len();
-    Tensor::from_data(TensorData::new(v, [n]), device)
-}
-
-pub(crate) fn tensor2(v: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(v, [rows, cols]), device)
-}
-
-pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
-    t.try_into_data()
-        .map_err(|e| RlError::Tensor(format!("{e:?}")))?
-        .try_to_vec::<f32>()
-        .map_err(|e| RlError::Tensor(format!("{e:?}")))
-}
-
-fn scalar(t: Tensor<1>) -> Result<f32> {
-    t.try_into_scalar::<f32>()
-        .map_err(|e| RlError::Tensor(format!("{e:?}")))
 }
 
 /// Loads the run's frozen encoder and its weights' checksum.
@@ -481,66 +387,6 @@ impl Trainer {
         Ok(())
     }
 
-    /// Runs the deterministic policy on the validation tasks of every stage (the paper's
-    /// reward) and, if it beats every earlier validation, exports it to `<run>/best/`.
-    pub fn validate(&mut self) -> Result<Validation> {
-        let v = &self.config.validation;
-        let stages: Vec<usize> = (1..=self.config.env.curriculum.len()).collect();
-        let mut env = vw_env::EnvConfig {
-            reward: vw_env::RewardConfig::default(),
-            ..self.config.env.clone()
-        };
-        env.stage = 1;
-        let eval = vw_eval::EvalConfig {
-            stages,
-            trials: v.trials.max(1),
-            seed: v.seed,
-            env,
-            ..vw_eval::EvalConfig::default()
-        };
-        let net = self.model()?.valid();
-        let agent = crate::agent::Agent::from_parts(
-            self.features.clone(),
-            net.clone(),
-            self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
-            &self.config.ppo,
-        );
-        let factory = crate::agent::LearnedPolicyFactory(Arc::new(agent));
-        let (report, _) = vw_eval::evaluate(&eval, &[&factory], &self.assets, &|| {})
-            .map_err(|e| RlError::Training(format!("validation: {e}")))?;
-        let stages = &report.approaches[0].stages;
-        let n: usize = stages.iter().map(|s| s.trials).sum();
-        let validation = Validation {
-            iteration: self.state.iteration,
-            successes: stages.iter().map(|s| s.successes).collect(),
-            mean_return: stages
-                .iter()
-                .map(|s| s.mean_return * s.trials as f32)
-                .sum::<f32>()
-                / n.max(1) as f32,
-        };
-        let better = self
-            .state
-            .validations
-            .iter()
-            .all(|old| validation.score() > old.score());
-        self.state.validations.push(validation.clone());
-        if better {
-            self.state.best_iteration = Some(validation.iteration);
-            let mut state = self.state.clone();
-            state.wall_s += self.started.elapsed().as_secs_f64();
-            save_checkpoint(
-                &self.run_dir.join(BEST_DIR),
-                &self.config,
-                &net,
-                None,
-                &self.encoder_sum,
-                &state,
-            )?;
-        }
-        Ok(validation)
-    }
-
     /// Writes `<run>/checkpoint` now.
     pub fn save(&self) -> Result<()> {
         let mut state = self.state.clone();
@@ -780,102 +626,6 @@ impl Trainer {
         };
         self.state.log.push(record.clone());
         Ok(record)
-    }
-
-    fn update(
-        &mut self,
-        ro: &Rollout,
-        advantages: &[f32],
-        returns: &[f32],
-        lr: f64,
-        iteration: usize,
-    ) -> Result<UpdateStats> {
-        let p = self.config.ppo.clone();
-        let d = self.features.dim();
-        let batch = p.batch_size();
-        let mb = p.minibatch_size();
-        let coef = LossCoefficients {
-            clip_coef: p.clip_coef,
-            clip_vloss: p.clip_vloss,
-            ent_coef: p.ent_coef,
-            vf_coef: p.vf_coef,
-        };
-        let mut order: Vec<usize> = (0..batch).collect();
-        let mut shuffle = ChaCha8Rng::seed_from_u64(mix_seed(self.config.seed, iteration as u64));
-        shuffle.set_stream(SHUFFLE_STREAM);
-        let mut stats = UpdateStats::default();
-        let device = self.device.clone();
-        'epochs: for _ in 0..p.update_epochs {
-            order.shuffle(&mut shuffle);
-            for idx in order.chunks(mb) {
-                if idx.len() < 2 {
-                    continue;
-                }
-                let m = idx.len();
-                let mut x = Vec::with_capacity(m * d);
-                let mut a = Vec::with_capacity(m * ACT_DIM);
-                let mut prior = Vec::with_capacity(m * ACT_DIM);
-                let mut adv = Vec::with_capacity(m);
-                for &j in idx {
-                    x.extend_from_slice(&ro.obs[j * d..(j + 1) * d]);
-                    a.extend_from_slice(&ro.actions[j * ACT_DIM..(j + 1) * ACT_DIM]);
-                    prior.extend_from_slice(&ro.priors[j * ACT_DIM..(j + 1) * ACT_DIM]);
-                    adv.push(advantages[j]);
-                }
-                if p.norm_adv {
-                    let mean = adv.iter().sum::<f32>() / m as f32;
-                    // Unbiased std, as torch.std.
-                    let var = adv.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / (m - 1) as f32;
-                    let inv = 1.0 / (var.sqrt() + 1e-8);
-                    adv.iter_mut().for_each(|v| *v = (*v - mean) * inv);
-                }
-                let pick = |src: &[f32]| idx.iter().map(|&j| src[j]).collect::<Vec<f32>>();
-                let model = self.model.take().ok_or_else(|| {
-                    RlError::Training("the network was lost in a failed step".into())
-                })?;
-                let xt = tensor2(x, m, d, &device);
-                let mean = model.actor_mean(xt.clone()) + tensor2(prior, m, ACT_DIM, &device);
-                let new_values = model.value(xt);
-                let log_std = model.log_std.val().clamp_min(p.min_log_std);
-                let new_log_prob =
-                    gaussian_log_prob(tensor2(a, m, ACT_DIM, &device), mean, log_std.clone());
-                let out = ppo_loss(
-                    LossInput {
-                        new_log_prob,
-                        old_log_prob: tensor1(pick(&ro.log_probs), &device),
-                        advantages: tensor1(adv, &device),
-                        new_values,
-                        old_values: tensor1(pick(&ro.values), &device),
-                        returns: tensor1(pick(returns), &device),
-                        entropy: gaussian_entropy(log_std),
-                    },
-                    coef,
-                );
-                let total = scalar(out.total.clone())?;
-                if !total.is_finite() {
-                    self.model = Some(model);
-                    return Err(RlError::Training(format!(
-                        "non-finite loss at iteration {iteration}; lower ppo.learning_rate"
-                    )));
-                }
-                let approx_kl = scalar(out.approx_kl)?;
-                stats.policy += f64::from(scalar(out.policy)?);
-                stats.value += f64::from(scalar(out.value)?);
-                stats.entropy += f64::from(scalar(out.entropy)?);
-                stats.approx_kl += f64::from(approx_kl);
-                stats.old_approx_kl += f64::from(scalar(out.old_approx_kl)?);
-                stats.clipfrac += f64::from(scalar(out.clipfrac)?);
-                stats.n += 1;
-                stats.samples += m;
-                let mut grads = GradientsParams::from_grads(out.total.backward(), &model);
-                stats.grad_norm += f64::from(clip_global_norm(&model, &mut grads, p.max_grad_norm));
-                self.model = Some(self.optim.step(lr, model, grads));
-                if p.target_kl.is_some_and(|t| approx_kl > t) {
-                    break 'epochs;
-                }
-            }
-        }
-        Ok(stats)
     }
 
     /// The best mean episode return per curriculum stage seen so far (`None` where no

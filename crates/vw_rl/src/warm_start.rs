@@ -13,7 +13,8 @@ use vw_env::Action;
 use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
 use crate::prior::{ActionPrior, PriorBank};
-use crate::trainer::{ACT_DIM, Trainer, tensor1, tensor2};
+use crate::tensors::{tensor1, tensor2};
+use crate::trainer::{ACT_DIM, Trainer};
 
 /// ChaCha8 stream of the warm start's action noise and minibatch order.
 pub const WARM_START_STREAM: u64 = 42;

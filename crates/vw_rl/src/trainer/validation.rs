@@ -1,0 +1,93 @@
+//! Validation of the deterministic policy on fixed tasks, and keeping the best one.
+
+use std::sync::Arc;
+
+use burn::module::Module;
+use serde::{Deserialize, Serialize};
+
+use super::Trainer;
+use crate::checkpoint::save_checkpoint;
+use crate::error::{Result, RlError};
+
+/// One validation of the deterministic policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    /// Iterations completed when it ran.
+    pub iteration: usize,
+    /// Goals per stage.
+    pub successes: Vec<usize>,
+    /// Mean return (paper's reward) over all trials.
+    pub mean_return: f32,
+}
+
+impl Validation {
+    /// Ordering key: total goals, then mean return.
+    fn score(&self) -> (usize, f32) {
+        (self.successes.iter().sum(), self.mean_return)
+    }
+}
+
+/// Directory of the best validated policy inside a run directory.
+pub const BEST_DIR: &str = "best";
+
+impl Trainer {
+    /// Runs the deterministic policy on the validation tasks of every stage (the paper's
+    /// reward) and, if it beats every earlier validation, exports it to `<run>/best/`.
+    pub fn validate(&mut self) -> Result<Validation> {
+        let v = &self.config.validation;
+        let stages: Vec<usize> = (1..=self.config.env.curriculum.len()).collect();
+        let mut env = vw_env::EnvConfig {
+            reward: vw_env::RewardConfig::default(),
+            ..self.config.env.clone()
+        };
+        env.stage = 1;
+        let eval = vw_eval::EvalConfig {
+            stages,
+            trials: v.trials.max(1),
+            seed: v.seed,
+            env,
+            ..vw_eval::EvalConfig::default()
+        };
+        let net = self.model()?.valid();
+        let agent = crate::agent::Agent::from_parts(
+            self.features.clone(),
+            net.clone(),
+            self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
+            &self.config.ppo,
+        );
+        let factory = crate::agent::LearnedPolicyFactory(Arc::new(agent));
+        let (report, _) = vw_eval::evaluate(&eval, &[&factory], &self.assets, &|| {})
+            .map_err(|e| RlError::Training(format!("validation: {e}")))?;
+        let stages = &report.approaches[0].stages;
+        let n: usize = stages.iter().map(|s| s.trials).sum();
+        let validation = Validation {
+            iteration: self.state.iteration,
+            successes: stages.iter().map(|s| s.successes).collect(),
+            mean_return: stages
+                .iter()
+                .map(|s| s.mean_return * s.trials as f32)
+                .sum::<f32>()
+                / n.max(1) as f32,
+        };
+        let better = self
+            .state
+            .validations
+            .iter()
+            .all(|old| validation.score() > old.score());
+        self.state.validations.push(validation.clone());
+        if better {
+            self.state.best_iteration = Some(validation.iteration);
+            let mut state = self.state.clone();
+            state.wall_s += self.started.elapsed().as_secs_f64();
+            save_checkpoint(
+                &self.run_dir.join(BEST_DIR),
+                &self.config,
+                &net,
+                None,
+                &self.encoder_sum,
+                &state,
+            )?;
+        }
+        Ok(validation)
+    }
+}
