@@ -121,9 +121,7 @@ impl Trainer {
                     adv.iter_mut().for_each(|v| *v = (*v - mean) * inv);
                 }
                 let pick = |src: &[f32]| idx.iter().map(|&j| src[j]).collect::<Vec<f32>>();
-                let model = self.model.take().ok_or_else(|| {
-                    RlError::Training("the network was lost in a failed step".into())
-                })?;
+                let model = self.take_model()?;
                 let xt = tensor2(x, m, d, &device);
                 let mean = model.actor_mean(xt.clone()) + tensor2(prior, m, ACT_DIM, &device);
                 let new_values = model.value(xt);
@@ -144,7 +142,7 @@ impl Trainer {
                 );
                 let total = scalar(out.total.clone())?;
                 if !total.is_finite() {
-                    self.model = Some(model);
+                    self.put_model(model);
                     return Err(RlError::Training(format!(
                         "non-finite loss at iteration {iteration}; lower ppo.learning_rate"
                     )));
@@ -160,7 +158,8 @@ impl Trainer {
                 stats.samples += m;
                 let mut grads = GradientsParams::from_grads(out.total.backward(), &model);
                 stats.grad_norm += f64::from(clip_global_norm(&model, &mut grads, p.max_grad_norm));
-                self.model = Some(self.optim.step(lr, model, grads));
+                let stepped = self.optim.step(lr, model, grads);
+                self.put_model(stepped);
                 if p.target_kl.is_some_and(|t| approx_kl > t) {
                     break 'epochs;
                 }
