@@ -35,20 +35,21 @@ pub fn obs_to_py(py: Python<'_>, obs: vw_env::Observation, size: usize) -> PyRes
 }
 
 /// The reward terms' names in `info` (`reward_<term>`), in [`vw_env::RewardTerms`] order.
-pub const TERM_KEYS: [&str; 6] = [
+pub const TERM_KEYS: [&str; 7] = [
     "reward_progress",
     "reward_stuck",
     "reward_rollover",
     "reward_timeout",
     "reward_goal",
     "reward_failure",
+    "reward_tilt",
 ];
 
 /// The terms of `info` in [`TERM_KEYS`] order.
-pub fn terms(info: &StepInfo) -> [f32; 6] {
+pub fn terms(info: &StepInfo) -> [f32; 7] {
     let t = &info.terms;
     [
-        t.progress, t.stuck, t.rollover, t.timeout, t.goal, t.failure,
+        t.progress, t.stuck, t.rollover, t.timeout, t.goal, t.failure, t.tilt,
     ]
 }
 

@@ -28,6 +28,10 @@ pub struct RewardConfig {
     pub goal_bonus: f32,
     /// Penalty on rolling over or leaving the map (the original code: 600). Default 600.
     pub failure_penalty: f32,
+    /// Beyond the paper: penalty per radian of `|roll| + |pitch|` per control step, at any
+    /// angle. The paper's reward tolerates tilt up to `alpha` without cost, so nothing in
+    /// it asks for a level ride. Default 0: the paper's reward.
+    pub tilt_weight: f32,
 }
 
 impl Default for RewardConfig {
@@ -42,6 +46,7 @@ impl Default for RewardConfig {
             timeout_penalty: 100.0,
             goal_bonus: 3000.0,
             failure_penalty: 600.0,
+            tilt_weight: 0.0,
         }
     }
 }
@@ -59,6 +64,7 @@ impl RewardConfig {
             ("timeout_penalty", self.timeout_penalty),
             ("goal_bonus", self.goal_bonus),
             ("failure_penalty", self.failure_penalty),
+            ("tilt_weight", self.tilt_weight),
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v >= 0.0) {
@@ -84,12 +90,22 @@ pub struct RewardTerms {
     pub goal: f32,
     /// Penalty on rolling over or leaving the map.
     pub failure: f32,
+    /// `-tilt_weight * (|roll| + |pitch|)` (radians); 0 with the paper's reward.
+    pub tilt: f32,
 }
 
 impl RewardTerms {
     /// The step's reward.
     pub fn total(&self) -> f32 {
-        self.progress + self.stuck + self.rollover + self.timeout + self.goal + self.failure
+        // `tilt` last: with the paper's reward it is -0.0, which leaves the sum's bits as
+        // they were before the term existed.
+        self.progress
+            + self.stuck
+            + self.rollover
+            + self.timeout
+            + self.goal
+            + self.failure
+            + self.tilt
     }
 }
 
@@ -136,6 +152,7 @@ impl RewardConfig {
             } else {
                 0.0
             },
+            tilt: -self.tilt_weight * (o.roll.abs() + o.pitch.abs()),
         }
     }
 }
@@ -182,6 +199,33 @@ mod tests {
     }
 
     #[test]
+    fn tilt_weight_charges_every_radian_of_roll_and_pitch() {
+        let mut o = outcome(0.05);
+        o.roll = 8f32.to_radians();
+        o.pitch = -5f32.to_radians();
+        let paper = RewardConfig::default().terms(&o);
+        assert_eq!(paper.tilt, 0.0);
+        let r = RewardConfig {
+            tilt_weight: 10.0,
+            ..Default::default()
+        };
+        let t = r.terms(&o);
+        assert!((t.tilt + 10.0 * 13f32.to_radians()).abs() < 1e-5);
+        // Below alpha the paper's term stays silent; only the new one charges.
+        assert_eq!(t.rollover, 0.0);
+        assert!((t.total() - (paper.total() + t.tilt)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn paper_reward_total_is_unchanged_by_the_silent_tilt_term() {
+        let mut o = outcome(-0.0);
+        o.roll = 0.3;
+        let t = RewardConfig::default().terms(&o);
+        let without = t.progress + t.stuck + t.rollover + t.timeout + t.goal + t.failure;
+        assert_eq!(t.total().to_bits(), without.to_bits());
+    }
+
+    #[test]
     fn timeout_goal_and_failure_terms() {
         let r = RewardConfig::default();
         let mut o = outcome(0.05);
@@ -201,6 +245,14 @@ mod tests {
         assert!(
             RewardConfig {
                 goal_bonus: f32::NAN,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            RewardConfig {
+                tilt_weight: f32::NAN,
                 ..Default::default()
             }
             .validate()

@@ -107,6 +107,34 @@ fn driving_at_the_goal_on_flat_ground_succeeds_with_the_bonus() {
 }
 
 #[test]
+fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
+    let mut cfg = EnvConfig::stage(4);
+    cfg.reward.tilt_weight = 10.0;
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    e.reset(Some(11), ResetOptions::default()).unwrap();
+    let mut charged = 0;
+    for _ in 0..30 {
+        let s = e.step([0.5, 0.2]).unwrap();
+        let tilt = s.info.roll.abs() + s.info.pitch.abs();
+        assert!(
+            (s.info.terms.tilt + 10.0 * tilt).abs() < 1e-5,
+            "{:?}",
+            s.info.terms
+        );
+        assert_eq!(s.reward, s.info.terms.total());
+        charged += usize::from(s.info.terms.tilt < 0.0);
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    assert!(charged > 0, "a stage-4 drive never tilted");
+    // The paper's reward (the default) leaves the term at zero.
+    let mut e = env(4);
+    e.reset(Some(11), ResetOptions::default()).unwrap();
+    assert_eq!(e.step([0.5, 0.2]).unwrap().info.terms.tilt, 0.0);
+}
+
+#[test]
 fn nan_actions_are_errors_and_bad_configs_are_rejected() {
     let mut e = env(1);
     assert!(matches!(e.step([0.1, 0.0]), Err(EnvError::NeedsReset(_))));
