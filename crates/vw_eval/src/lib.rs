@@ -3,6 +3,7 @@
 //! Markdown, CSV and JSON beside the paper's numbers; trajectory plots over the terrain.
 
 mod approach;
+mod common;
 mod error;
 mod evaluate;
 mod jitter;
@@ -11,6 +12,7 @@ mod report;
 mod trial;
 
 pub use approach::{Naive, Optimistic, OptimisticRecovery, PolicyFactory};
+pub use common::{CommonSuccesses, CommonTilt, common_successes};
 pub use error::{EvalError, Result};
 pub use evaluate::{
     ApproachResult, EvalConfig, EvalReport, ExpectedSuccesses, StageResult, evaluate,

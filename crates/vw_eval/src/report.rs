@@ -8,14 +8,17 @@ use serde::Serialize;
 use vw_terrain::Heightmap;
 use vw_viz::{Overlay, ReliefFigure};
 
+use crate::common::{CommonSuccesses, common_successes};
 use crate::error::{Result, io_err};
 use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult, mean_with_interval};
 use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 
 /// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
 /// {"trials", "successes", "tasks", "repeats", "expected_successes": {"mean", "low",
-/// "high"}, "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}}]}`; `trials` and
-/// `successes` count runs (tasks x repeats).
+/// "high"}, "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}, "common_successes":
+/// {"runs", "tilt": {approach: {"mean_roll_deg", "mean_pitch_deg"}}}}]}`; `trials` and
+/// `successes` count runs (tasks x repeats). `common_successes` (the runs every approach
+/// completed) is left out with a single approach.
 /// Approaches are keyed in sorted order and nothing time-dependent is written, so the
 /// same seed gives the same file byte for byte.
 #[derive(Debug, Serialize)]
@@ -31,6 +34,8 @@ struct JsonStage {
     stage: usize,
     w: Option<f32>,
     results: BTreeMap<String, JsonCell>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    common_successes: Option<CommonSuccesses>,
 }
 
 #[derive(Debug, Serialize)]
@@ -101,6 +106,7 @@ pub fn write_report(
                             .map(|s| (a.name.clone(), json_cell(s)))
                     })
                     .collect(),
+                common_successes: common_successes(report, stage),
             })
             .collect(),
         paper_best_reward_rl: PAPER_BEST_REWARD,
@@ -283,6 +289,7 @@ pub fn markdown(report: &EvalReport) -> String {
     } else {
         wilson_table(&mut md, report, &stages);
     }
+    common_tilt_table(&mut md, report, &stages);
     let faults: usize = report
         .approaches
         .iter()
@@ -370,6 +377,44 @@ fn wilson_table(md: &mut String, report: &EvalReport, stages: &[usize]) {
                 100.0 * lo,
                 100.0 * hi
             );
+        }
+        md.push('\n');
+    }
+}
+
+/// With two approaches or more: roll and pitch over the runs that every approach
+/// completed, the same tasks for all.
+fn common_tilt_table(md: &mut String, report: &EvalReport, stages: &[usize]) {
+    let common: Vec<Option<CommonSuccesses>> = stages
+        .iter()
+        .map(|&s| common_successes(report, s))
+        .collect();
+    if common.iter().all(Option::is_none) {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\nMean |roll| / |pitch| (deg) over the runs that every approach completed, the same \
+         tasks for all (the table above averages over all runs, so it also counts which tasks \
+         each approach fails, and failed runs tilt more):\n"
+    );
+    table_header(md, stages);
+    let _ = write!(md, "| runs every approach completed |");
+    for c in &common {
+        let n = c.as_ref().map_or("-".to_string(), |c| c.runs.to_string());
+        let _ = write!(md, " {n} |");
+    }
+    md.push('\n');
+    for a in &report.approaches {
+        let _ = write!(md, "| {} |", a.name);
+        for c in &common {
+            let text = c
+                .as_ref()
+                .and_then(|c| c.tilt.get(&a.name))
+                .map_or("-".to_string(), |t| {
+                    format!("{:.2}/{:.2}", t.mean_roll_deg, t.mean_pitch_deg)
+                });
+            let _ = write!(md, " {text} |");
         }
         md.push('\n');
     }

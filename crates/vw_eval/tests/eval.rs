@@ -102,9 +102,55 @@ fn reports_are_byte_identical_for_the_same_seed_and_have_the_documented_shape() 
         );
     }
     assert_eq!(cell["trials"], 3);
+    // One approach: no common-successes block to compare.
+    assert!(stage.get("common_successes").is_none(), "{stage}");
     let md = String::from_utf8(first.1).unwrap();
     assert!(
         md.contains("optimistic (*paper*)") && md.contains("25/25, 4.65 s, 1.36/1.50"),
+        "{md}"
+    );
+    assert!(!md.contains("every approach completed"), "{md}");
+}
+
+/// With two approaches the report adds their roll and pitch over the runs both completed.
+#[test]
+fn reports_compare_tilt_over_the_runs_every_approach_completed() {
+    let (opt, naive) = (Optimistic::default(), Naive::default());
+    let approaches: [&dyn PolicyFactory; 2] = [&opt, &naive];
+    let cfg = EvalConfig {
+        stages: vec![3],
+        trials: 6,
+        seed: 11,
+        ..EvalConfig::default()
+    };
+    let (report, terrains) = evaluate(&cfg, &approaches, &asset_dir(), &|| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let files = write_report(&report, &terrains, dir.path()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
+    let common = &json["stages"][0]["common_successes"];
+    let stages: Vec<_> = report.approaches.iter().map(|a| &a.stages[0]).collect();
+    let both: Vec<usize> = (0..6)
+        .filter(|&i| stages.iter().all(|s| s.trial_results[i].success))
+        .collect();
+    assert_eq!(common["runs"].as_u64(), Some(both.len() as u64), "{common}");
+    assert!(
+        !both.is_empty(),
+        "stage 3, seed 11: no task both planners completed"
+    );
+    for a in &report.approaches {
+        let trials = &a.stages[0].trial_results;
+        let roll: f32 = both.iter().map(|&i| trials[i].mean_abs_roll_deg).sum();
+        let got = common["tilt"][&a.name]["mean_roll_deg"].as_f64().unwrap();
+        let want = f64::from(roll / both.len() as f32);
+        assert!((got - want).abs() < 1e-5, "{}: {got} vs {want}", a.name);
+    }
+    let md = std::fs::read_to_string(&files.markdown).unwrap();
+    assert!(
+        md.contains(&format!(
+            "| runs every approach completed | {} |",
+            both.len()
+        )),
         "{md}"
     );
 }
