@@ -207,6 +207,8 @@ impl RockCrawlEnv {
             (Some(s), _) => {
                 let distance = distance_to(&s, goal);
                 let progress = episode.distance - distance;
+                let travelled = (s.position[0] - episode.last_position[0])
+                    .hypot(s.position[1] - episode.last_position[1]);
                 episode.distance = distance;
                 episode.last_position = s.position;
                 let termination = if distance <= radius {
@@ -225,6 +227,7 @@ impl RockCrawlEnv {
                     roll: s.roll,
                     pitch: s.pitch,
                     distance,
+                    travelled,
                     success: termination == Some(Termination::Goal),
                     failure: matches!(
                         termination,

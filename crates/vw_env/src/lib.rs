@@ -25,7 +25,7 @@ pub use env::{ResetOptions, RockCrawlEnv, Step};
 pub use error::{EnvError, Result};
 pub use info::{ResetInfo, StepInfo, Termination};
 pub use policy::Policy;
-pub use reward::{RewardConfig, RewardTerms, StepOutcome};
+pub use reward::{RewardConfig, RewardTerms, StepOutcome, TiltBasis};
 pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
 pub use task::{FootprintFit, Task, TaskConfig, footprint_fit, sample_task, wrap_angle};
 pub use vector::{VecEnv, VecStep};

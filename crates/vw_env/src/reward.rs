@@ -28,10 +28,24 @@ pub struct RewardConfig {
     pub goal_bonus: f32,
     /// Penalty on rolling over or leaving the map (the original code: 600). Default 600.
     pub failure_penalty: f32,
-    /// Beyond the paper: penalty per radian of `|roll| + |pitch|` per control step, at any
-    /// angle. The paper's reward tolerates tilt up to `alpha` without cost, so nothing in
-    /// it asks for a level ride. Default 0: the paper's reward.
+    /// Beyond the paper: penalty per radian of `|roll| + |pitch|`, at any angle, charged
+    /// per `tilt_basis`. The paper's reward tolerates tilt up to `alpha` without cost, so
+    /// nothing in it asks for a level ride. Default 0: the paper's reward.
     pub tilt_weight: f32,
+    /// What `tilt_weight` is charged per. Default `step`.
+    pub tilt_basis: TiltBasis,
+}
+
+/// What the tilt penalty is charged per.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TiltBasis {
+    /// Per control step: a faster drive over the same ground pays less.
+    #[default]
+    Step,
+    /// Per metre the chassis travels (in the plane): the tilt integrated along the path,
+    /// so speed neither pays nor saves, and a level line is cheaper than a rough one.
+    Metre,
 }
 
 impl Default for RewardConfig {
@@ -47,6 +61,7 @@ impl Default for RewardConfig {
             goal_bonus: 3000.0,
             failure_penalty: 600.0,
             tilt_weight: 0.0,
+            tilt_basis: TiltBasis::Step,
         }
     }
 }
@@ -120,6 +135,8 @@ pub struct StepOutcome {
     pub pitch: f32,
     /// Distance still to go (m).
     pub distance: f32,
+    /// Distance the chassis moved in the plane over the step (m).
+    pub travelled: f32,
     /// The goal was reached.
     pub success: bool,
     /// The vehicle rolled over or left the map.
@@ -152,7 +169,12 @@ impl RewardConfig {
             } else {
                 0.0
             },
-            tilt: -self.tilt_weight * (o.roll.abs() + o.pitch.abs()),
+            tilt: -self.tilt_weight
+                * (o.roll.abs() + o.pitch.abs())
+                * match self.tilt_basis {
+                    TiltBasis::Step => 1.0,
+                    TiltBasis::Metre => o.travelled,
+                },
         }
     }
 }
@@ -167,6 +189,7 @@ mod tests {
             roll: 0.0,
             pitch: 0.0,
             distance: 2.0,
+            travelled: progress.abs(),
             success: false,
             failure: false,
             timed_out: false,
@@ -214,6 +237,26 @@ mod tests {
         // Below alpha the paper's term stays silent; only the new one charges.
         assert_eq!(t.rollover, 0.0);
         assert!((t.total() - (paper.total() + t.tilt)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn tilt_per_metre_scales_with_the_distance_travelled_not_the_time() {
+        let r = RewardConfig {
+            tilt_weight: 100.0,
+            tilt_basis: TiltBasis::Metre,
+            ..Default::default()
+        };
+        let mut o = outcome(0.05);
+        o.roll = 0.1;
+        o.pitch = -0.1;
+        o.travelled = 0.08;
+        assert!((r.terms(&o).tilt + 100.0 * 0.2 * 0.08).abs() < 1e-5);
+        // Twice as slow over the same metre: each step pays half, the metre the same.
+        let fast = r.terms(&o).tilt;
+        o.travelled = 0.04;
+        assert!((2.0 * r.terms(&o).tilt - fast).abs() < 1e-6);
+        o.travelled = 0.0;
+        assert_eq!(r.terms(&o).tilt, 0.0);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failure to build the env is a test failure
 
 use vw_env::{
-    EnvConfig, EnvError, ResetOptions, RockCrawlEnv, Task, Termination, TerrainChoice, VecEnv,
-    check_env,
+    EnvConfig, EnvError, ResetOptions, RockCrawlEnv, Task, Termination, TerrainChoice, TiltBasis,
+    VecEnv, check_env,
 };
 use vw_terrain::{Pose2, asset_dir};
 
@@ -128,6 +128,20 @@ fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
         }
     }
     assert!(charged > 0, "a stage-4 drive never tilted");
+    // Per metre: the same tilt times the distance the chassis moved over the step.
+    let mut cfg = EnvConfig::stage(4);
+    cfg.reward.tilt_weight = 10.0;
+    cfg.reward.tilt_basis = TiltBasis::Metre;
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    let (_, info) = e.reset(Some(11), ResetOptions::default()).unwrap();
+    let mut last = info.position;
+    for _ in 0..10 {
+        let s = e.step([0.5, 0.2]).unwrap();
+        let moved = (s.info.position[0] - last[0]).hypot(s.info.position[1] - last[1]);
+        let tilt = s.info.roll.abs() + s.info.pitch.abs();
+        assert!((s.info.terms.tilt + 10.0 * tilt * moved).abs() < 1e-5);
+        last = s.info.position;
+    }
     // The paper's reward (the default) leaves the term at zero.
     let mut e = env(4);
     e.reset(Some(11), ResetOptions::default()).unwrap();
