@@ -105,7 +105,8 @@ pub struct RewardTerms {
     pub goal: f32,
     /// Penalty on rolling over or leaving the map.
     pub failure: f32,
-    /// `-tilt_weight * (|roll| + |pitch|)` (radians); 0 with the paper's reward.
+    /// `-tilt_weight * (|roll| + |pitch|)` (radians), times the metres travelled with
+    /// [`TiltBasis::Metre`]; 0 with the paper's reward.
     pub tilt: f32,
 }
 
