@@ -37,8 +37,8 @@ class RockCrawlEnv(gym.Env):
     (``reward_progress``, ``reward_stuck``, ``reward_rollover``, ``reward_timeout``,
     ``reward_goal``, ``reward_failure``, ``reward_tilt``; they sum to the reward),
     ``roll``, ``pitch``, ``success`` (and ``is_success``, for SB3), ``distance_to_goal``,
-    ``progress``, ``time``,
-    ``position`` and ``termination`` (None, "goal", "rolled_over", "off_map", "fault: ...").
+    ``progress``, ``time``, ``position`` and ``termination`` (None, "goal", "rolled_over",
+    "off_map", "fault: ...").
 
     Args:
         stage: curriculum stage 1-4 (terrain roughness weight 0.25, 0.5, 0.75, 1.0);
