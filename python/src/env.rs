@@ -35,7 +35,7 @@ pub fn obs_to_py(py: Python<'_>, obs: vw_env::Observation, size: usize) -> PyRes
 }
 
 /// The reward terms' names in `info` (`reward_<term>`), in [`vw_env::RewardTerms`] order.
-pub const TERM_KEYS: [&str; 7] = [
+pub const TERM_KEYS: [&str; 8] = [
     "reward_progress",
     "reward_stuck",
     "reward_rollover",
@@ -43,13 +43,21 @@ pub const TERM_KEYS: [&str; 7] = [
     "reward_goal",
     "reward_failure",
     "reward_tilt",
+    "reward_action_rate",
 ];
 
 /// The terms of `info` in [`TERM_KEYS`] order.
-pub fn terms(info: &StepInfo) -> [f32; 7] {
+pub fn terms(info: &StepInfo) -> [f32; 8] {
     let t = &info.terms;
     [
-        t.progress, t.stuck, t.rollover, t.timeout, t.goal, t.failure, t.tilt,
+        t.progress,
+        t.stuck,
+        t.rollover,
+        t.timeout,
+        t.goal,
+        t.failure,
+        t.tilt,
+        t.action_rate,
     ]
 }
 

@@ -58,6 +58,8 @@ struct Episode {
     done: bool,
     last_obs: Observation,
     last_position: [f32; 3],
+    /// The clipped normalised command of the last step (`None` before the first).
+    last_action: Option<Action>,
 }
 
 impl RockCrawlEnv {
@@ -156,6 +158,7 @@ impl RockCrawlEnv {
             done: false,
             last_obs: obs.clone(),
             last_position: state.position,
+            last_action: None,
         });
         Ok((
             obs,
@@ -182,6 +185,13 @@ impl RockCrawlEnv {
             return Err(EnvError::NeedsReset("after the episode ended"));
         }
         let goal = episode.task.goal;
+        // What the drive receives (`DriveCommand::from_normalized` clips the same way).
+        let applied: Action =
+            std::array::from_fn(|i| action[i].clamp(ACTION_LOW[i], ACTION_HIGH[i]));
+        let action_change = match episode.last_action {
+            Some(last) => [(applied[0] - last[0]).abs(), (applied[1] - last[1]).abs()],
+            None => [0.0; 2],
+        };
         let command = DriveCommand::from_normalized(action[0], action[1], self.sim.model())?;
         let result = self.sim.step(command);
         let max_steps = self.config.max_steps();
@@ -201,6 +211,7 @@ impl RockCrawlEnv {
             return Err(EnvError::NeedsReset("before the first reset"));
         };
         episode.steps += 1;
+        episode.last_action = Some(applied);
         let time = episode.steps as f32 * self.config.sim.control_dt;
 
         let (info, terminated, truncated) = match (state, fault) {
@@ -228,6 +239,7 @@ impl RockCrawlEnv {
                     pitch: s.pitch,
                     distance,
                     travelled,
+                    action_change,
                     success: termination == Some(Termination::Goal),
                     failure: matches!(
                         termination,

@@ -34,6 +34,13 @@ pub struct RewardConfig {
     pub tilt_weight: f32,
     /// What `tilt_weight` is charged per. Default `step`.
     pub tilt_basis: TiltBasis,
+    /// Beyond the paper: penalty per unit change of the normalised speed command from
+    /// one control step to the next (`|a0_t - a0_{t-1}|`, the command clipped to
+    /// `[-1, 1]`; nothing on an episode's first step). A chassis pitches when it speeds
+    /// up or brakes; the planners hold a constant cruise. Default 0: the paper's reward.
+    pub speed_rate_weight: f32,
+    /// Beyond the paper: the same for the normalised steering command (`a1`). Default 0.
+    pub steer_rate_weight: f32,
 }
 
 /// What the tilt penalty is charged per.
@@ -62,6 +69,8 @@ impl Default for RewardConfig {
             failure_penalty: 600.0,
             tilt_weight: 0.0,
             tilt_basis: TiltBasis::Step,
+            speed_rate_weight: 0.0,
+            steer_rate_weight: 0.0,
         }
     }
 }
@@ -80,6 +89,8 @@ impl RewardConfig {
             ("goal_bonus", self.goal_bonus),
             ("failure_penalty", self.failure_penalty),
             ("tilt_weight", self.tilt_weight),
+            ("speed_rate_weight", self.speed_rate_weight),
+            ("steer_rate_weight", self.steer_rate_weight),
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v >= 0.0) {
@@ -108,13 +119,16 @@ pub struct RewardTerms {
     /// `-tilt_weight * (|roll| + |pitch|)` (radians), times the metres travelled with
     /// [`TiltBasis::Metre`]; 0 with the paper's reward.
     pub tilt: f32,
+    /// `-(speed_rate_weight * |d a0| + steer_rate_weight * |d a1|)`; 0 with the paper's
+    /// reward.
+    pub action_rate: f32,
 }
 
 impl RewardTerms {
     /// The step's reward.
     pub fn total(&self) -> f32 {
-        // `tilt` last: with the paper's reward it is -0.0, which leaves the sum's bits as
-        // they were before the term existed.
+        // `tilt` and `action_rate` last: with the paper's reward they are -0.0, which
+        // leaves the sum's bits as they were before the terms existed.
         self.progress
             + self.stuck
             + self.rollover
@@ -122,6 +136,7 @@ impl RewardTerms {
             + self.goal
             + self.failure
             + self.tilt
+            + self.action_rate
     }
 }
 
@@ -138,6 +153,9 @@ pub struct StepOutcome {
     pub distance: f32,
     /// Distance the chassis moved in the plane over the step (m).
     pub travelled: f32,
+    /// `|change|` of the clipped normalised `[speed, steering]` command since the last
+    /// step (0 on an episode's first step).
+    pub action_change: [f32; 2],
     /// The goal was reached.
     pub success: bool,
     /// The vehicle rolled over or left the map.
@@ -176,6 +194,8 @@ impl RewardConfig {
                     TiltBasis::Step => 1.0,
                     TiltBasis::Metre => o.travelled,
                 },
+            action_rate: -(self.speed_rate_weight * o.action_change[0]
+                + self.steer_rate_weight * o.action_change[1]),
         }
     }
 }
@@ -191,6 +211,7 @@ mod tests {
             pitch: 0.0,
             distance: 2.0,
             travelled: progress.abs(),
+            action_change: [0.0; 2],
             success: false,
             failure: false,
             timed_out: false,
@@ -261,9 +282,28 @@ mod tests {
     }
 
     #[test]
-    fn paper_reward_total_is_unchanged_by_the_silent_tilt_term() {
+    fn action_rate_charges_each_command_change_by_its_own_weight() {
+        let mut o = outcome(0.05);
+        o.action_change = [0.4, 0.1];
+        let paper = RewardConfig::default().terms(&o);
+        assert_eq!(paper.action_rate, 0.0);
+        let r = RewardConfig {
+            speed_rate_weight: 20.0,
+            steer_rate_weight: 5.0,
+            ..Default::default()
+        };
+        let t = r.terms(&o);
+        assert!((t.action_rate + (20.0 * 0.4 + 5.0 * 0.1)).abs() < 1e-5);
+        assert!((t.total() - (paper.total() + t.action_rate)).abs() < 1e-5);
+        o.action_change = [0.0; 2];
+        assert_eq!(r.terms(&o).action_rate, 0.0);
+    }
+
+    #[test]
+    fn paper_reward_total_is_unchanged_by_the_silent_terms() {
         let mut o = outcome(-0.0);
         o.roll = 0.3;
+        o.action_change = [0.7, 0.2];
         let t = RewardConfig::default().terms(&o);
         let without = t.progress + t.stuck + t.rollover + t.timeout + t.goal + t.failure;
         assert_eq!(t.total().to_bits(), without.to_bits());
@@ -297,6 +337,14 @@ mod tests {
         assert!(
             RewardConfig {
                 tilt_weight: f32::NAN,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            RewardConfig {
+                speed_rate_weight: f32::INFINITY,
                 ..Default::default()
             }
             .validate()

@@ -149,6 +149,35 @@ fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
 }
 
 #[test]
+fn action_rate_charges_the_change_of_the_clipped_command_from_the_second_step() {
+    let mut cfg = EnvConfig::stage(2);
+    cfg.reward.speed_rate_weight = 20.0;
+    cfg.reward.steer_rate_weight = 5.0;
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    e.reset(Some(3), ResetOptions::default()).unwrap();
+    // The first step has nothing to change from; beyond [-1, 1] the command is clipped.
+    let actions = [[0.5, 0.2], [0.5, 0.2], [1.7, -0.3], [0.2, -0.3]];
+    let expected = [0.0, 0.0, 20.0 * 0.5 + 5.0 * 0.5, 20.0 * 0.8];
+    for (a, want) in actions.into_iter().zip(expected) {
+        let s = e.step(a).unwrap();
+        assert!(
+            (s.info.terms.action_rate + want).abs() < 1e-5,
+            "{a:?}: {:?}",
+            s.info.terms
+        );
+        assert_eq!(s.reward, s.info.terms.total());
+    }
+    // A new episode starts with no previous command.
+    e.reset(Some(4), ResetOptions::default()).unwrap();
+    assert_eq!(e.step([-1.0, 1.0]).unwrap().info.terms.action_rate, 0.0);
+    // The paper's reward (the default) leaves the term at zero.
+    let mut e = env(2);
+    e.reset(Some(3), ResetOptions::default()).unwrap();
+    e.step([0.5, 0.2]).unwrap();
+    assert_eq!(e.step([-0.5, -0.2]).unwrap().info.terms.action_rate, 0.0);
+}
+
+#[test]
 fn nan_actions_are_errors_and_bad_configs_are_rejected() {
     let mut e = env(1);
     assert!(matches!(e.step([0.1, 0.0]), Err(EnvError::NeedsReset(_))));
