@@ -124,6 +124,7 @@ impl RockCrawlEnv {
             heading_error: [-std::f32::consts::PI, std::f32::consts::PI],
             speed: [-vmax, vmax],
             crop: [-span, span],
+            tilt: [-std::f32::consts::PI, std::f32::consts::PI],
             crop_size: self.config.crop.size,
         }
     }
@@ -299,6 +300,8 @@ impl RockCrawlEnv {
         Ok(Observation {
             heading_error: wrap_angle(bearing - state.yaw),
             speed: state.speed,
+            roll: state.roll,
+            pitch: state.pitch,
             crop,
         })
     }

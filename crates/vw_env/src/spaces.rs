@@ -10,6 +10,11 @@ pub struct Observation {
     pub heading_error: f32,
     /// Speed along the vehicle's heading (m/s, negative = reversing).
     pub speed: f32,
+    /// Chassis roll (rad, as `StepInfo::roll`): what an IMU on the robot reads. Not in the
+    /// paper's policy input; a policy uses it only with `ppo.tilt_input`.
+    pub roll: f32,
+    /// Chassis pitch (rad, as `StepInfo::pitch`). See `roll`.
+    pub pitch: f32,
     /// The local elevation crop, `size * size` row-major (row 0 ahead, column 0 left),
     /// heights relative to the ground under the vehicle (m). See `vw_terrain::CropSampler`.
     pub crop: Vec<f32>,
@@ -28,6 +33,8 @@ pub struct ObservationSpace {
     pub speed: [f32; 2],
     /// `[low, high]` of every crop cell (m).
     pub crop: [f32; 2],
+    /// `[low, high]` of `roll` and of `pitch` (rad).
+    pub tilt: [f32; 2],
     /// Crop cells per side.
     pub crop_size: usize,
 }
@@ -38,6 +45,8 @@ impl ObservationSpace {
         let within = |v: f32, [lo, hi]: [f32; 2]| v.is_finite() && (lo..=hi).contains(&v);
         within(obs.heading_error, self.heading_error)
             && within(obs.speed, self.speed)
+            && within(obs.roll, self.tilt)
+            && within(obs.pitch, self.tilt)
             && obs.crop.len() == self.crop_size * self.crop_size
             && obs.crop.iter().all(|&v| within(v, self.crop))
     }

@@ -178,6 +178,24 @@ fn action_rate_charges_the_change_of_the_clipped_command_from_the_second_step() 
 }
 
 #[test]
+fn observation_carries_the_roll_and_pitch_that_info_reports() {
+    let mut e = env(4);
+    let (obs, _) = e.reset(Some(11), ResetOptions::default()).unwrap();
+    assert!(e.observation_space().contains(&obs));
+    let mut tilted = false;
+    for _ in 0..15 {
+        let s = e.step([0.5, 0.2]).unwrap();
+        assert_eq!((s.obs.roll, s.obs.pitch), (s.info.roll, s.info.pitch));
+        assert!(e.observation_space().contains(&s.obs));
+        tilted |= s.obs.roll != 0.0 && s.obs.pitch != 0.0;
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    assert!(tilted, "a stage-4 drive stayed level");
+}
+
+#[test]
 fn nan_actions_are_errors_and_bad_configs_are_rejected() {
     let mut e = env(1);
     assert!(matches!(e.step([0.1, 0.0]), Err(EnvError::NeedsReset(_))));

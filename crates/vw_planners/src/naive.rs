@@ -163,6 +163,8 @@ mod tests {
         Observation {
             heading_error,
             speed: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
             crop: (0..N * N).map(|i| f(i / N, i % N)).collect(),
         }
     }

@@ -62,6 +62,8 @@ mod tests {
         let obs = |h| Observation {
             heading_error: h,
             speed: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
             crop: vec![],
         };
         assert_eq!(p.act(&obs(0.0)), [0.3, 0.0]);

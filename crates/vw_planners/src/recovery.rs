@@ -178,6 +178,8 @@ mod tests {
         Observation {
             heading_error: 0.0,
             speed,
+            roll: 0.0,
+            pitch: 0.0,
             crop: vec![],
         }
     }

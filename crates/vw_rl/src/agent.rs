@@ -53,7 +53,11 @@ impl Agent {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(encoder, ck.config.ppo.feeds_prior());
+        let features = FeatureExtractor::new(
+            encoder,
+            ck.config.ppo.feeds_prior(),
+            ck.config.ppo.tilt_input,
+        );
         if features.dim() != ck.manifest.obs_dim {
             return Err(RlError::bad_checkpoint(
                 dir,

@@ -97,6 +97,12 @@ pub struct PpoConfig {
     /// the other way in reverse. Default true. Ignored without a prior. Version-1
     /// checkpoints (before the field) read as false.
     pub prior_input: bool,
+    /// The actor and critic also see the chassis roll and pitch (rad, 2 values at the end
+    /// of the row), as an IMU on the robot reads them. Not in the paper, whose input is the
+    /// elevation map, heading error and speed: the map's heights are relative to the
+    /// ground under the vehicle, so the policy cannot tell how far it already leans.
+    /// Default false. Checkpoints from before the field read as false.
+    pub tilt_input: bool,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
     /// Clip normalised observations to +-this. Default 10.
@@ -133,6 +139,7 @@ impl Default for PpoConfig {
             action_scale: [0.4, 1.0],
             action_prior: ActionPrior::OptimisticRecovery,
             prior_input: true,
+            tilt_input: false,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,

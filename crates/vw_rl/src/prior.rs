@@ -118,6 +118,8 @@ mod tests {
         Observation {
             heading_error: h,
             speed,
+            roll: 0.0,
+            pitch: 0.0,
             crop: vec![],
         }
     }

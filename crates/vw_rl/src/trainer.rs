@@ -155,7 +155,8 @@ impl Trainer {
     pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
         config.validate()?;
         let (encoder, encoder_sum) = load_encoder(&config, assets)?;
-        let features = FeatureExtractor::new(encoder, config.ppo.feeds_prior());
+        let features =
+            FeatureExtractor::new(encoder, config.ppo.feeds_prior(), config.ppo.tilt_input);
         let device = Device::default().autodiff();
         let p = &config.ppo;
         let model = ActorCritic::new(
@@ -231,7 +232,11 @@ impl Trainer {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(encoder, ck.config.ppo.feeds_prior());
+        let features = FeatureExtractor::new(
+            encoder,
+            ck.config.ppo.feeds_prior(),
+            ck.config.ppo.tilt_input,
+        );
         let mut optim = AdamConfig::new()
             .with_epsilon(ck.config.ppo.adam_eps)
             .init();

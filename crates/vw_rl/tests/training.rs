@@ -97,6 +97,33 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
 }
 
+/// `ppo.tilt_input`: the network takes the roll and pitch too, and the saved policy reads
+/// them back as the run's config says.
+#[test]
+fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = tiny(8);
+    config.ppo.tilt_input = true;
+    let mut trainer = Trainer::new(config.clone(), &assets(), dir.path()).unwrap();
+    trainer.run(&mut no_hook()).unwrap();
+    let ck_dir = find_checkpoint(dir.path()).unwrap();
+    let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
+    assert!(ck.config.ppo.tilt_input);
+    let latent = vw_learn::FrozenEncoder::load_bundled(&assets())
+        .unwrap()
+        .latent();
+    // Latent, heading error, speed, the prior's action, then roll and pitch.
+    assert_eq!(ck.manifest.obs_dim, latent + 6);
+    let agent = Agent::load(&ck_dir, &assets()).unwrap();
+    let a = twin_actions(&agent, 3, 4);
+    assert_eq!(a[0], a[1]);
+    assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
+    // The bundled policy predates the field and reads it as false.
+    let bundled =
+        load_checkpoint(&vw_rl::bundled_policy_dir(&assets()), &Default::default()).unwrap();
+    assert!(!bundled.config.ppo.tilt_input);
+}
+
 /// Every network parameter and the observation statistics of a run's checkpoint (the
 /// weight files themselves differ between runs: they carry fresh parameter ids).
 fn params(dir: &Path) -> (Vec<f32>, Vec<f64>) {
