@@ -186,14 +186,14 @@ impl RockCrawlEnv {
             return Err(EnvError::NeedsReset("after the episode ended"));
         }
         let goal = episode.task.goal;
-        // What the drive receives (`DriveCommand::from_normalized` clips the same way).
+        // The command as the drive receives it, clipped to the action box.
         let applied: Action =
             std::array::from_fn(|i| action[i].clamp(ACTION_LOW[i], ACTION_HIGH[i]));
         let action_change = match episode.last_action {
             Some(last) => [(applied[0] - last[0]).abs(), (applied[1] - last[1]).abs()],
             None => [0.0; 2],
         };
-        let command = DriveCommand::from_normalized(action[0], action[1], self.sim.model())?;
+        let command = DriveCommand::from_normalized(applied[0], applied[1], self.sim.model())?;
         let result = self.sim.step(command);
         let max_steps = self.config.max_steps();
         let reward_cfg = self.config.reward;

@@ -53,11 +53,7 @@ impl Agent {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(
-            encoder,
-            ck.config.ppo.feeds_prior(),
-            ck.config.ppo.tilt_input,
-        );
+        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo);
         if features.dim() != ck.manifest.obs_dim {
             return Err(RlError::bad_checkpoint(
                 dir,

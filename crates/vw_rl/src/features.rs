@@ -7,6 +7,7 @@ use std::sync::Arc;
 use vw_env::Observation;
 use vw_learn::FrozenEncoder;
 
+use crate::config::PpoConfig;
 use crate::error::{Result, RlError};
 use crate::trainer::ACT_DIM;
 
@@ -29,6 +30,12 @@ impl FeatureExtractor {
         }
     }
 
+    /// The rows a run's `ppo` config asks for: the prior's action when it feeds one, the
+    /// tilt with `tilt_input`.
+    pub fn for_config(encoder: Arc<FrozenEncoder>, ppo: &PpoConfig) -> Self {
+        Self::new(encoder, ppo.feeds_prior(), ppo.tilt_input)
+    }
+
     /// The encoder.
     pub fn encoder(&self) -> &FrozenEncoder {
         &self.encoder
@@ -37,11 +44,6 @@ impl FeatureExtractor {
     /// Whether rows end with the prior's action.
     pub fn prior_input(&self) -> bool {
         self.prior_input
-    }
-
-    /// Whether rows end with the roll and pitch.
-    pub fn tilt_input(&self) -> bool {
-        self.tilt_input
     }
 
     /// Values per row: the latent size + 2 (+ 2 with the prior's action, + 2 with tilt).

@@ -155,8 +155,7 @@ impl Trainer {
     pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
         config.validate()?;
         let (encoder, encoder_sum) = load_encoder(&config, assets)?;
-        let features =
-            FeatureExtractor::new(encoder, config.ppo.feeds_prior(), config.ppo.tilt_input);
+        let features = FeatureExtractor::for_config(encoder, &config.ppo);
         let device = Device::default().autodiff();
         let p = &config.ppo;
         let model = ActorCritic::new(
@@ -232,11 +231,7 @@ impl Trainer {
                 ),
             ));
         }
-        let features = FeatureExtractor::new(
-            encoder,
-            ck.config.ppo.feeds_prior(),
-            ck.config.ppo.tilt_input,
-        );
+        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo);
         let mut optim = AdamConfig::new()
             .with_epsilon(ck.config.ppo.adam_eps)
             .init();
