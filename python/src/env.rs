@@ -35,7 +35,7 @@ pub fn obs_to_py(py: Python<'_>, obs: vw_env::Observation, size: usize) -> PyRes
 }
 
 /// The reward terms' names in `info` (`reward_<term>`), in [`vw_env::RewardTerms`] order.
-pub const TERM_KEYS: [&str; 8] = [
+pub const TERM_KEYS: [&str; 9] = [
     "reward_progress",
     "reward_stuck",
     "reward_rollover",
@@ -44,10 +44,11 @@ pub const TERM_KEYS: [&str; 8] = [
     "reward_failure",
     "reward_tilt",
     "reward_action_rate",
+    "reward_tilt_rate",
 ];
 
 /// The terms of `info` in [`TERM_KEYS`] order.
-pub fn terms(info: &StepInfo) -> [f32; 8] {
+pub fn terms(info: &StepInfo) -> [f32; 9] {
     let t = &info.terms;
     [
         t.progress,
@@ -58,6 +59,7 @@ pub fn terms(info: &StepInfo) -> [f32; 8] {
         t.failure,
         t.tilt,
         t.action_rate,
+        t.tilt_rate,
     ]
 }
 

@@ -67,6 +67,7 @@ def test_episode_semantics_and_info() -> None:
         "reward_failure",
         "reward_tilt",
         "reward_action_rate",
+        "reward_tilt_rate",
     ]
     for t in range(100):
         obs, reward, terminated, truncated, info = env.step(np.array([0.0, 0.0]))

@@ -35,8 +35,8 @@ class RockCrawlEnv(gym.Env):
     fault; ``truncated`` at the 15 s time limit (the env truncates itself: no
     ``TimeLimit`` wrapper is needed). ``info`` holds every reward term
     (``reward_progress``, ``reward_stuck``, ``reward_rollover``, ``reward_timeout``,
-    ``reward_goal``, ``reward_failure``, ``reward_tilt``, ``reward_action_rate``; they sum
-    to the reward),
+    ``reward_goal``, ``reward_failure``, ``reward_tilt``, ``reward_action_rate``,
+    ``reward_tilt_rate``; they sum to the reward),
     ``roll``, ``pitch``, ``success`` (and ``is_success``, for SB3), ``distance_to_goal``,
     ``progress``, ``time``, ``position`` and ``termination`` (None, "goal", "rolled_over",
     "off_map", "fault: ...").

@@ -60,6 +60,8 @@ struct Episode {
     last_position: [f32; 3],
     /// The clipped normalised command of the last step (`None` before the first).
     last_action: Option<Action>,
+    /// `[roll, pitch]` at the end of the last step (at the spawn before the first; rad).
+    last_tilt: [f32; 2],
 }
 
 impl RockCrawlEnv {
@@ -160,6 +162,7 @@ impl RockCrawlEnv {
             last_obs: obs.clone(),
             last_position: state.position,
             last_action: None,
+            last_tilt: [state.roll, state.pitch],
         });
         Ok((
             obs,
@@ -221,8 +224,14 @@ impl RockCrawlEnv {
                 let progress = episode.distance - distance;
                 let travelled = (s.position[0] - episode.last_position[0])
                     .hypot(s.position[1] - episode.last_position[1]);
+                let dt = self.config.sim.control_dt;
+                let tilt_rate = [
+                    wrap_angle(s.roll - episode.last_tilt[0]) / dt,
+                    wrap_angle(s.pitch - episode.last_tilt[1]) / dt,
+                ];
                 episode.distance = distance;
                 episode.last_position = s.position;
+                episode.last_tilt = [s.roll, s.pitch];
                 let termination = if distance <= radius {
                     Some(Termination::Goal)
                 } else if s.flipped {
@@ -241,6 +250,7 @@ impl RockCrawlEnv {
                     distance,
                     travelled,
                     action_change,
+                    tilt_rate,
                     success: termination == Some(Termination::Goal),
                     failure: matches!(
                         termination,

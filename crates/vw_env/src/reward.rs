@@ -41,6 +41,13 @@ pub struct RewardConfig {
     pub speed_rate_weight: f32,
     /// Beyond the paper: the same for the normalised steering command (`a1`). Default 0.
     pub steer_rate_weight: f32,
+    /// Beyond the paper: penalty per (rad/s)^2 of the chassis' roll rate plus pitch rate,
+    /// squared, charged per control step (the rates are the change of roll and pitch over
+    /// the step divided by its length). Over the same bumps a faster drive tilts faster,
+    /// and the square makes it pay more per metre, so unlike a charge on the tilt itself
+    /// this asks for slowing down where the chassis rocks, not for another line.
+    /// Default 0: the paper's reward.
+    pub tilt_rate_weight: f32,
 }
 
 /// What the tilt penalty is charged per.
@@ -71,6 +78,7 @@ impl Default for RewardConfig {
             tilt_basis: TiltBasis::Step,
             speed_rate_weight: 0.0,
             steer_rate_weight: 0.0,
+            tilt_rate_weight: 0.0,
         }
     }
 }
@@ -91,6 +99,7 @@ impl RewardConfig {
             ("tilt_weight", self.tilt_weight),
             ("speed_rate_weight", self.speed_rate_weight),
             ("steer_rate_weight", self.steer_rate_weight),
+            ("tilt_rate_weight", self.tilt_rate_weight),
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v >= 0.0) {
@@ -122,12 +131,15 @@ pub struct RewardTerms {
     /// `-(speed_rate_weight * |d a0| + steer_rate_weight * |d a1|)`; 0 with the paper's
     /// reward.
     pub action_rate: f32,
+    /// `-tilt_rate_weight * (roll_rate^2 + pitch_rate^2)` ((rad/s)^2); 0 with the paper's
+    /// reward.
+    pub tilt_rate: f32,
 }
 
 impl RewardTerms {
     /// The step's reward.
     pub fn total(&self) -> f32 {
-        // `tilt` and `action_rate` last: with the paper's reward they are -0.0, which
+        // `tilt`, `action_rate` and `tilt_rate` last: with the paper's reward they are -0.0, which
         // leaves the sum's bits as they were before the terms existed.
         self.progress
             + self.stuck
@@ -137,6 +149,7 @@ impl RewardTerms {
             + self.failure
             + self.tilt
             + self.action_rate
+            + self.tilt_rate
     }
 }
 
@@ -156,6 +169,9 @@ pub struct StepOutcome {
     /// `|change|` of the clipped normalised `[speed, steering]` command since the last
     /// step (0 on an episode's first step).
     pub action_change: [f32; 2],
+    /// `[roll rate, pitch rate]` over the step (rad/s): the change of each angle since
+    /// the last step (from the spawn pose on the first) over the control period.
+    pub tilt_rate: [f32; 2],
     /// The goal was reached.
     pub success: bool,
     /// The vehicle rolled over or left the map.
@@ -196,6 +212,8 @@ impl RewardConfig {
                 },
             action_rate: -(self.speed_rate_weight * o.action_change[0]
                 + self.steer_rate_weight * o.action_change[1]),
+            tilt_rate: -self.tilt_rate_weight
+                * (o.tilt_rate[0] * o.tilt_rate[0] + o.tilt_rate[1] * o.tilt_rate[1]),
         }
     }
 }
@@ -212,6 +230,7 @@ mod tests {
             distance: 2.0,
             travelled: progress.abs(),
             action_change: [0.0; 2],
+            tilt_rate: [0.0; 2],
             success: false,
             failure: false,
             timed_out: false,
@@ -300,10 +319,29 @@ mod tests {
     }
 
     #[test]
+    fn tilt_rate_charges_the_squared_roll_and_pitch_rates() {
+        let mut o = outcome(0.05);
+        o.tilt_rate = [0.5, -1.5];
+        let paper = RewardConfig::default().terms(&o);
+        assert_eq!(paper.tilt_rate, 0.0);
+        let r = RewardConfig {
+            tilt_rate_weight: 2.0,
+            ..Default::default()
+        };
+        let t = r.terms(&o);
+        assert!((t.tilt_rate + 2.0 * (0.25 + 2.25)).abs() < 1e-5);
+        assert!((t.total() - (paper.total() + t.tilt_rate)).abs() < 1e-5);
+        // Twice the rate over half the time: twice the charge for the same rocking.
+        o.tilt_rate = [1.0, -3.0];
+        assert!((r.terms(&o).tilt_rate - 4.0 * t.tilt_rate).abs() < 1e-4);
+    }
+
+    #[test]
     fn paper_reward_total_is_unchanged_by_the_silent_terms() {
         let mut o = outcome(-0.0);
         o.roll = 0.3;
         o.action_change = [0.7, 0.2];
+        o.tilt_rate = [0.9, -0.4];
         let t = RewardConfig::default().terms(&o);
         let without = t.progress + t.stuck + t.rollover + t.timeout + t.goal + t.failure;
         assert_eq!(t.total().to_bits(), without.to_bits());
@@ -345,6 +383,14 @@ mod tests {
         assert!(
             RewardConfig {
                 speed_rate_weight: f32::INFINITY,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            RewardConfig {
+                tilt_rate_weight: f32::NAN,
                 ..Default::default()
             }
             .validate()

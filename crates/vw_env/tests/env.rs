@@ -178,6 +178,44 @@ fn action_rate_charges_the_change_of_the_clipped_command_from_the_second_step() 
 }
 
 #[test]
+fn tilt_rate_charges_the_squared_change_of_roll_and_pitch_since_the_last_step() {
+    let mut cfg = EnvConfig::stage(4);
+    cfg.reward.tilt_rate_weight = 2.0;
+    let dt = cfg.sim.control_dt;
+    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    e.reset(Some(11), ResetOptions::default()).unwrap();
+    let first = e.step([0.5, 0.2]).unwrap();
+    let mut last = (first.info.roll, first.info.pitch);
+    let mut charged = 0;
+    for _ in 0..30 {
+        let s = e.step([0.5, 0.2]).unwrap();
+        let (dr, dp) = ((s.info.roll - last.0) / dt, (s.info.pitch - last.1) / dt);
+        let want = -2.0 * (dr * dr + dp * dp);
+        assert!(
+            (s.info.terms.tilt_rate - want).abs() < 1e-4 * (1.0 + want.abs()),
+            "{:?} against {want}",
+            s.info.terms
+        );
+        assert_eq!(s.reward, s.info.terms.total());
+        charged += usize::from(s.info.terms.tilt_rate < 0.0);
+        last = (s.info.roll, s.info.pitch);
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    assert!(
+        charged > 5,
+        "a stage-4 drive barely rocked: {charged} steps"
+    );
+    // The paper's reward (the default) leaves the term at zero.
+    let mut e = env(4);
+    e.reset(Some(11), ResetOptions::default()).unwrap();
+    for _ in 0..5 {
+        assert_eq!(e.step([0.5, 0.2]).unwrap().info.terms.tilt_rate, 0.0);
+    }
+}
+
+#[test]
 fn observation_carries_the_roll_and_pitch_that_info_reports() {
     let mut e = env(4);
     let (obs, _) = e.reset(Some(11), ResetOptions::default()).unwrap();

@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task};
+use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task, wrap_angle};
 
 use crate::error::Result;
 use crate::jitter::StartJitter;
@@ -29,6 +29,9 @@ pub struct TrialResult {
     pub mean_abs_roll_deg: f32,
     /// Mean |pitch| over the trial's control steps (deg).
     pub mean_abs_pitch_deg: f32,
+    /// Mean rate at which the chassis tilts, `sqrt(roll_rate^2 + pitch_rate^2)` from the
+    /// change of roll and pitch over each control step (deg/s): how much it rocks.
+    pub mean_tilt_rate_deg_s: f32,
     /// Sum of rewards.
     pub episode_return: f32,
     /// Chassis `(x, y)` after the reset and after every control step.
@@ -72,12 +75,20 @@ pub fn run_repeat(
     policy.reset();
     let mut path = vec![(info.position[0], info.position[1])];
     let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    let dt = f64::from(env.config().sim.control_dt);
+    let (mut last_tilt, mut rate_sum) = ((obs.roll, obs.pitch), 0.0f64);
     loop {
         let action = policy.act(&obs);
         let step = env.step(action)?;
         steps += 1;
         roll_sum += f64::from(step.info.roll.abs().to_degrees());
         pitch_sum += f64::from(step.info.pitch.abs().to_degrees());
+        let (dr, dp) = (
+            f64::from(wrap_angle(step.info.roll - last_tilt.0)),
+            f64::from(wrap_angle(step.info.pitch - last_tilt.1)),
+        );
+        rate_sum += dr.hypot(dp).to_degrees() / dt;
+        last_tilt = (step.info.roll, step.info.pitch);
         ret += f64::from(step.reward);
         path.push((step.info.position[0], step.info.position[1]));
         if step.terminated || step.truncated {
@@ -91,6 +102,7 @@ pub fn run_repeat(
                 time_s: step.info.time,
                 mean_abs_roll_deg: (roll_sum / steps as f64) as f32,
                 mean_abs_pitch_deg: (pitch_sum / steps as f64) as f32,
+                mean_tilt_rate_deg_s: (rate_sum / steps as f64) as f32,
                 episode_return: ret as f32,
                 path,
             });

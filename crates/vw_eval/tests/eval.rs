@@ -45,6 +45,14 @@ fn both_baselines_reach_every_goal_on_flat_terrain() {
             s.mean_abs_roll_deg,
             s.mean_abs_pitch_deg
         );
+        // Flat ground barely rocks the chassis (the start-up squat aside).
+        for t in &s.trial_results {
+            assert!(
+                t.mean_tilt_rate_deg_s.is_finite() && t.mean_tilt_rate_deg_s < 10.0,
+                "flat ground: {} deg/s",
+                t.mean_tilt_rate_deg_s
+            );
+        }
         // 2-3 m at 0.63 m/s, minus the 0.3 m success radius.
         let t = s.mean_time_s.unwrap();
         assert!((2.5..5.0).contains(&t), "{t}");
