@@ -28,6 +28,9 @@ pub struct StepInfo {
     pub roll: f32,
     /// Pitch (rad).
     pub pitch: f32,
+    /// `[roll rate, pitch rate]` over this step (rad/s): the change of each angle since
+    /// the last step (from the spawn pose on the first) over the control period.
+    pub tilt_rate: [f32; 2],
     /// Distance from the chassis centre to the goal (m).
     pub distance_to_goal: f32,
     /// Decrease of that distance over this step (m).

@@ -139,8 +139,8 @@ pub struct RewardTerms {
 impl RewardTerms {
     /// The step's reward.
     pub fn total(&self) -> f32 {
-        // `tilt`, `action_rate` and `tilt_rate` last: with the paper's reward they are -0.0, which
-        // leaves the sum's bits as they were before the terms existed.
+        // `tilt`, `action_rate` and `tilt_rate` last: with the paper's reward they are
+        // -0.0, which leaves the sum's bits as they were before the terms existed.
         self.progress
             + self.stuck
             + self.rollover

@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task, wrap_angle};
+use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task};
 
 use crate::error::Result;
 use crate::jitter::StartJitter;
@@ -75,20 +75,15 @@ pub fn run_repeat(
     policy.reset();
     let mut path = vec![(info.position[0], info.position[1])];
     let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    let dt = f64::from(env.config().sim.control_dt);
-    let (mut last_tilt, mut rate_sum) = ((obs.roll, obs.pitch), 0.0f64);
+    let mut rate_sum = 0.0f64;
     loop {
         let action = policy.act(&obs);
         let step = env.step(action)?;
         steps += 1;
         roll_sum += f64::from(step.info.roll.abs().to_degrees());
         pitch_sum += f64::from(step.info.pitch.abs().to_degrees());
-        let (dr, dp) = (
-            f64::from(wrap_angle(step.info.roll - last_tilt.0)),
-            f64::from(wrap_angle(step.info.pitch - last_tilt.1)),
-        );
-        rate_sum += dr.hypot(dp).to_degrees() / dt;
-        last_tilt = (step.info.roll, step.info.pitch);
+        let [roll_rate, pitch_rate] = step.info.tilt_rate;
+        rate_sum += f64::from(roll_rate.hypot(pitch_rate).to_degrees());
         ret += f64::from(step.reward);
         path.push((step.info.position[0], step.info.position[1]));
         if step.terminated || step.truncated {
