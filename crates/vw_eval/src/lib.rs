@@ -12,7 +12,7 @@ mod report;
 mod trial;
 
 pub use approach::{Naive, Optimistic, OptimisticRecovery, PolicyFactory};
-pub use common::{CommonSuccesses, CommonTilt, common_successes};
+pub use common::{CommonSuccesses, CommonTilt, PairedDifference, TiltDifference, common_successes};
 pub use error::{EvalError, Result};
 pub use evaluate::{
     ApproachResult, EvalConfig, EvalReport, ExpectedSuccesses, StageResult, evaluate,

@@ -8,7 +8,7 @@ use serde::Serialize;
 use vw_terrain::Heightmap;
 use vw_viz::{Overlay, ReliefFigure};
 
-use crate::common::{CommonSuccesses, common_successes};
+use crate::common::{CommonSuccesses, PairedDifference, common_successes};
 use crate::error::{Result, io_err};
 use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult, mean_with_interval};
 use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
@@ -16,7 +16,9 @@ use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 /// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
 /// {"trials", "successes", "tasks", "repeats", "expected_successes": {"mean", "low",
 /// "high"}, "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}, "common_successes":
-/// {"runs", "tilt": {approach: {"mean_roll_deg", "mean_pitch_deg"}}}}]}`; `trials` and
+/// {"runs", "tasks", "tilt": {approach: {"mean_roll_deg", "mean_pitch_deg"}}, "first",
+/// "difference": {other approach: {"roll_deg": {"mean", "low", "high"}, "pitch_deg":
+/// {...}}}}}]}`; `trials` and
 /// `successes` count runs (tasks x repeats). `common_successes` (the runs every approach
 /// completed) is left out with a single approach.
 /// Approaches are keyed in sorted order and nothing time-dependent is written, so the
@@ -413,6 +415,45 @@ fn common_tilt_table(md: &mut String, report: &EvalReport, stages: &[usize]) {
                 .and_then(|c| c.tilt.get(&a.name))
                 .map_or("-".to_string(), |t| {
                     format!("{:.2}/{:.2}", t.mean_roll_deg, t.mean_pitch_deg)
+                });
+            let _ = write!(md, " {text} |");
+        }
+        md.push('\n');
+    }
+    common_tilt_difference_table(md, report, &common, stages);
+}
+
+/// The first approach minus each other one on the common runs, with intervals over tasks.
+fn common_tilt_difference_table(
+    md: &mut String,
+    report: &EvalReport,
+    common: &[Option<CommonSuccesses>],
+    stages: &[usize],
+) {
+    let Some((first, others)) = report.approaches.split_first() else {
+        return;
+    };
+    if others.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n{} minus each other approach on those runs, run by run: the |roll| / |pitch| \
+         difference (deg) with its 95 % interval over tasks (an interval clear of 0 orders \
+         the two; `-` where the runs span fewer than 2 tasks):\n",
+        first.name
+    );
+    table_header(md, stages);
+    let interval =
+        |d: &PairedDifference| format!("{:+.2} ({:+.2} to {:+.2})", d.mean, d.low, d.high);
+    for other in others {
+        let _ = write!(md, "| {} - {} |", first.name, other.name);
+        for c in common {
+            let text = c
+                .as_ref()
+                .and_then(|c| c.difference.get(&other.name))
+                .map_or("-".to_string(), |d| {
+                    format!("{} / {}", interval(&d.roll_deg), interval(&d.pitch_deg))
                 });
             let _ = write!(md, " {text} |");
         }

@@ -153,12 +153,41 @@ fn reports_compare_tilt_over_the_runs_every_approach_completed() {
         let want = f64::from(roll / both.len() as f32);
         assert!((got - want).abs() < 1e-5, "{}: {got} vs {want}", a.name);
     }
+    // The first approach minus the other, run by run, with an interval over tasks.
+    assert!(
+        both.len() >= 2,
+        "stage 3, seed 11: fewer than 2 common tasks"
+    );
+    assert_eq!(common["first"], "optimistic", "{common}");
+    let d = &common["difference"]["naive"]["pitch_deg"];
+    let pitch = |name: &str| common["tilt"][name]["mean_pitch_deg"].as_f64().unwrap();
+    let (mean, low, high) = (
+        d["mean"].as_f64().unwrap(),
+        d["low"].as_f64().unwrap(),
+        d["high"].as_f64().unwrap(),
+    );
+    assert!(
+        (mean - (pitch("optimistic") - pitch("naive"))).abs() < 1e-4,
+        "{common}"
+    );
+    assert!(low < mean && mean < high, "{common}");
+    assert!(common["difference"].get("optimistic").is_none(), "{common}");
     let md = std::fs::read_to_string(&files.markdown).unwrap();
     assert!(
         md.contains(&format!(
             "| runs every approach completed | {} |",
             both.len()
         )),
+        "{md}"
+    );
+    assert!(
+        md.contains("optimistic minus each other approach on those runs")
+            && md.contains(&format!(
+                "| optimistic - naive | {:+.2} (",
+                common["difference"]["naive"]["roll_deg"]["mean"]
+                    .as_f64()
+                    .unwrap()
+            )),
         "{md}"
     );
 }
