@@ -197,6 +197,8 @@ mod tests {
             time_s: 3.0,
             mean_abs_roll_deg: roll,
             mean_abs_pitch_deg: pitch,
+            path_mean_abs_roll_deg: roll,
+            path_mean_abs_pitch_deg: pitch,
             mean_tilt_rate_deg_s: 0.0,
             episode_return: 0.0,
             path: Vec::new(),

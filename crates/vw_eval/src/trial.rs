@@ -29,6 +29,13 @@ pub struct TrialResult {
     pub mean_abs_roll_deg: f32,
     /// Mean |pitch| over the trial's control steps (deg).
     pub mean_abs_pitch_deg: f32,
+    /// Mean |roll| over the path, each control step weighted by the planar distance it
+    /// covered (deg): the ground crossed, whatever the pace (the time mean above counts a
+    /// slow step over a rock as much as a fast one). The time mean when the vehicle did
+    /// not move.
+    pub path_mean_abs_roll_deg: f32,
+    /// Mean |pitch| over the path, weighted as `path_mean_abs_roll_deg` (deg).
+    pub path_mean_abs_pitch_deg: f32,
     /// Mean rate at which the chassis tilts, `sqrt(roll_rate^2 + pitch_rate^2)` from the
     /// change of roll and pitch over each control step (deg/s): how much it rocks.
     pub mean_tilt_rate_deg_s: f32,
@@ -76,17 +83,35 @@ pub fn run_repeat(
     let mut path = vec![(info.position[0], info.position[1])];
     let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
     let mut rate_sum = 0.0f64;
+    // Distance-weighted sums of |roll| and |pitch|, and the distance.
+    let (mut roll_path, mut pitch_path, mut distance) = (0.0f64, 0.0f64, 0.0f64);
     loop {
         let action = policy.act(&obs);
         let step = env.step(action)?;
         steps += 1;
-        roll_sum += f64::from(step.info.roll.abs().to_degrees());
-        pitch_sum += f64::from(step.info.pitch.abs().to_degrees());
+        let (roll, pitch) = (
+            f64::from(step.info.roll.abs().to_degrees()),
+            f64::from(step.info.pitch.abs().to_degrees()),
+        );
+        roll_sum += roll;
+        pitch_sum += pitch;
+        let (last_x, last_y) = path[path.len() - 1];
+        let ds = f64::from((step.info.position[0] - last_x).hypot(step.info.position[1] - last_y));
+        roll_path += roll * ds;
+        pitch_path += pitch * ds;
+        distance += ds;
         let [roll_rate, pitch_rate] = step.info.tilt_rate;
         rate_sum += f64::from(roll_rate.hypot(pitch_rate).to_degrees());
         ret += f64::from(step.reward);
         path.push((step.info.position[0], step.info.position[1]));
         if step.terminated || step.truncated {
+            let path_mean = |sum: f64, time_sum: f64| {
+                if distance > 1e-6 {
+                    (sum / distance) as f32
+                } else {
+                    (time_sum / steps as f64) as f32
+                }
+            };
             return Ok(TrialResult {
                 index,
                 repeat,
@@ -97,6 +122,8 @@ pub fn run_repeat(
                 time_s: step.info.time,
                 mean_abs_roll_deg: (roll_sum / steps as f64) as f32,
                 mean_abs_pitch_deg: (pitch_sum / steps as f64) as f32,
+                path_mean_abs_roll_deg: path_mean(roll_path, roll_sum),
+                path_mean_abs_pitch_deg: path_mean(pitch_path, pitch_sum),
                 mean_tilt_rate_deg_s: (rate_sum / steps as f64) as f32,
                 episode_return: ret as f32,
                 path,

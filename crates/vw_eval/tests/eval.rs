@@ -57,6 +57,16 @@ fn both_baselines_reach_every_goal_on_flat_terrain() {
         let t = s.mean_time_s.unwrap();
         assert!((2.5..5.0).contains(&t), "{t}");
     }
+    for t in report
+        .approaches
+        .iter()
+        .flat_map(|a| &a.stages[0].trial_results)
+    {
+        assert!(
+            t.path_mean_abs_roll_deg < 1.0 && t.path_mean_abs_pitch_deg < 1.0,
+            "flat ground, over the path: {t:?}"
+        );
+    }
     // The same start/goal set for every approach.
     let tasks = |i: usize| {
         report.approaches[i].stages[0]
@@ -284,4 +294,51 @@ fn repeats_run_each_task_from_nearby_starts_and_report_expected_successes() {
     };
     let err = evaluate(&nan, &approaches, &asset_dir(), &|| {}).unwrap_err();
     assert!(err.to_string().contains("start_jitter"), "{err}");
+}
+
+/// The path means weight each step's |roll| and |pitch| by the distance the step covered:
+/// recomputed here from a rollout of the same trial, step by step.
+#[test]
+fn path_means_weight_each_steps_tilt_by_the_distance_it_covered() {
+    use vw_env::ResetOptions;
+    let config = EvalConfig::default();
+    let seed = config.trial_seed(3, 2);
+    let mut env = vw_env::RockCrawlEnv::new(EnvConfig::stage(3), &asset_dir()).unwrap();
+    let trial =
+        vw_eval::run_trial(&mut env, Optimistic::default().make().as_mut(), 2, seed).unwrap();
+
+    let mut policy = Optimistic::default().make();
+    let (mut obs, info) = env.reset(Some(seed), ResetOptions::default()).unwrap();
+    policy.reset();
+    let mut last = info.position;
+    let (mut pitch_weighted, mut pitch_sum, mut distance, mut steps) = (0.0f64, 0.0, 0.0, 0);
+    loop {
+        let step = env.step(policy.act(&obs)).unwrap();
+        let p = step.info.position;
+        let ds = f64::from((p[0] - last[0]).hypot(p[1] - last[1]));
+        let pitch = f64::from(step.info.pitch.abs().to_degrees());
+        pitch_weighted += pitch * ds;
+        pitch_sum += pitch;
+        distance += ds;
+        steps += 1;
+        last = p;
+        if step.terminated || step.truncated {
+            break;
+        }
+        obs = step.obs;
+    }
+    assert!(distance > 1.0, "the planner drove {distance} m");
+    let want = (pitch_weighted / distance) as f32;
+    assert!(
+        (trial.path_mean_abs_pitch_deg - want).abs() < 1e-4,
+        "{} vs {want}",
+        trial.path_mean_abs_pitch_deg
+    );
+    // On rocks the two means differ: the time mean counts the steps, not the metres.
+    let time_mean = (pitch_sum / f64::from(steps)) as f32;
+    assert!((trial.mean_abs_pitch_deg - time_mean).abs() < 1e-4);
+    assert!(
+        (trial.path_mean_abs_pitch_deg - trial.mean_abs_pitch_deg).abs() > 1e-3,
+        "{trial:?}"
+    );
 }
