@@ -10,7 +10,9 @@ use vw_viz::{Overlay, ReliefFigure};
 
 use crate::common::{CommonSuccesses, PairedDifference, common_successes};
 use crate::error::{Result, io_err};
-use crate::evaluate::{EvalReport, ExpectedSuccesses, StageResult, mean_with_interval};
+use crate::evaluate::{
+    ApproachResult, EvalReport, ExpectedSuccesses, StageResult, mean_with_interval,
+};
 use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 
 /// `report.json`: `{"seed", "trials", "stages": [{"stage", "w", "results": {approach:
@@ -322,12 +324,9 @@ fn repeated_tables(md: &mut String, report: &EvalReport, stages: &[usize]) {
         }
         md.push('\n');
     }
-    let Some((first, others)) = report.approaches.split_first() else {
+    let Some((first, others)) = first_and_others(report) else {
         return;
     };
-    if others.is_empty() {
-        return;
-    }
     let _ = writeln!(
         md,
         "\n{} minus each other approach, task by task on the same tasks: the difference of \
@@ -349,6 +348,14 @@ fn repeated_tables(md: &mut String, report: &EvalReport, stages: &[usize]) {
         }
         md.push('\n');
     }
+}
+
+/// The first approach and the others, when there are others to compare it with.
+fn first_and_others(report: &EvalReport) -> Option<(&ApproachResult, &[ApproachResult])> {
+    report
+        .approaches
+        .split_first()
+        .filter(|(_, others)| !others.is_empty())
 }
 
 /// Sum over tasks of `a - b`, and the half-width of its 95 % normal interval.
@@ -430,12 +437,9 @@ fn common_tilt_difference_table(
     common: &[Option<CommonSuccesses>],
     stages: &[usize],
 ) {
-    let Some((first, others)) = report.approaches.split_first() else {
+    let Some((first, others)) = first_and_others(report) else {
         return;
     };
-    if others.is_empty() {
-        return;
-    }
     let _ = writeln!(
         md,
         "\n{} minus each other approach on those runs, run by run: the |roll| / |pitch| \
