@@ -48,6 +48,11 @@ pub struct RewardConfig {
     /// this asks for slowing down where the chassis rocks, not for another line.
     /// Default 0: the paper's reward.
     pub tilt_rate_weight: f32,
+    /// What `tilt_rate_weight` is charged per. Default `step`. Per step, the charge also
+    /// pays for ending the episode sooner, which can hurry the policy (Session 12 in
+    /// docs/results); per metre it does not, and the charge per metre still grows with
+    /// the square of the speed over the same bumps.
+    pub tilt_rate_basis: TiltBasis,
 }
 
 /// What the tilt penalty is charged per.
@@ -60,6 +65,17 @@ pub enum TiltBasis {
     /// Per metre the chassis travels (in the plane): the tilt integrated along the path,
     /// so speed neither pays nor saves, and a level line is cheaper than a rough one.
     Metre,
+}
+
+impl TiltBasis {
+    /// The factor a per-step charge is scaled by: 1 per step, the metres `travelled`
+    /// over the step per metre.
+    fn per(self, travelled: f32) -> f32 {
+        match self {
+            Self::Step => 1.0,
+            Self::Metre => travelled,
+        }
+    }
 }
 
 impl Default for RewardConfig {
@@ -79,6 +95,7 @@ impl Default for RewardConfig {
             speed_rate_weight: 0.0,
             steer_rate_weight: 0.0,
             tilt_rate_weight: 0.0,
+            tilt_rate_basis: TiltBasis::Step,
         }
     }
 }
@@ -206,14 +223,12 @@ impl RewardConfig {
             },
             tilt: -self.tilt_weight
                 * (o.roll.abs() + o.pitch.abs())
-                * match self.tilt_basis {
-                    TiltBasis::Step => 1.0,
-                    TiltBasis::Metre => o.travelled,
-                },
+                * self.tilt_basis.per(o.travelled),
             action_rate: -(self.speed_rate_weight * o.action_change[0]
                 + self.steer_rate_weight * o.action_change[1]),
             tilt_rate: -self.tilt_rate_weight
-                * (o.tilt_rate[0] * o.tilt_rate[0] + o.tilt_rate[1] * o.tilt_rate[1]),
+                * (o.tilt_rate[0] * o.tilt_rate[0] + o.tilt_rate[1] * o.tilt_rate[1])
+                * self.tilt_rate_basis.per(o.travelled),
         }
     }
 }
@@ -316,6 +331,36 @@ mod tests {
         assert!((t.total() - (paper.total() + t.action_rate)).abs() < 1e-5);
         o.action_change = [0.0; 2];
         assert_eq!(r.terms(&o).action_rate, 0.0);
+    }
+
+    #[test]
+    fn tilt_rate_per_metre_charges_the_ground_covered_not_the_time_taken() {
+        let per = |basis| RewardConfig {
+            tilt_rate_weight: 2.0,
+            tilt_rate_basis: basis,
+            ..Default::default()
+        };
+        let mut o = outcome(0.05);
+        o.tilt_rate = [0.6, -0.8];
+        o.travelled = 0.07;
+        let metre = per(TiltBasis::Metre).terms(&o).tilt_rate;
+        assert!((metre + 2.0 * 1.0 * 0.07).abs() < 1e-6, "{metre}");
+        // Half the speed over the same bumps: half the rates, half the distance per
+        // step, two steps for the same ground. Per metre the ground then costs a
+        // quarter; per step, half.
+        let step = per(TiltBasis::Step).terms(&o).tilt_rate;
+        o.tilt_rate = [0.3, -0.4];
+        o.travelled = 0.035;
+        let slow_metre = 2.0 * per(TiltBasis::Metre).terms(&o).tilt_rate;
+        let slow_step = 2.0 * per(TiltBasis::Step).terms(&o).tilt_rate;
+        assert!(
+            (slow_metre - metre / 4.0).abs() < 1e-6,
+            "{slow_metre} {metre}"
+        );
+        assert!((slow_step - step / 2.0).abs() < 1e-6, "{slow_step} {step}");
+        // Standing still costs nothing per metre.
+        o.travelled = 0.0;
+        assert_eq!(per(TiltBasis::Metre).terms(&o).tilt_rate, 0.0);
     }
 
     #[test]
