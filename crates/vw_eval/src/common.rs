@@ -86,30 +86,49 @@ pub fn common_successes(report: &EvalReport, stage: usize) -> Option<CommonSucce
         let theirs = completed(s);
         common.retain(|k| theirs.contains(k));
     }
+    // Each approach's (|roll|, |pitch|) on the common runs, keyed by (task, repeat), so
+    // the approaches' runs line up one to one (and in the order the trials ran).
+    let on_common: Vec<BTreeMap<(usize, usize), (f32, f32)>> = stages
+        .iter()
+        .map(|s| {
+            s.trial_results
+                .iter()
+                .filter(|t| common.contains(&(t.index, t.repeat)))
+                .map(|t| {
+                    (
+                        (t.index, t.repeat),
+                        (t.mean_abs_roll_deg, t.mean_abs_pitch_deg),
+                    )
+                })
+                .collect()
+        })
+        .collect();
     let mut tilt = BTreeMap::new();
-    let mut difference = BTreeMap::new();
-    // Keyed by (task, repeat), so the approaches' common runs line up one to one.
-    let on_common = |s: &StageResult| -> BTreeMap<(usize, usize), (f32, f32)> {
-        s.trial_results
-            .iter()
-            .filter(|t| common.contains(&(t.index, t.repeat)))
-            .map(|t| {
-                (
-                    (t.index, t.repeat),
-                    (t.mean_abs_roll_deg, t.mean_abs_pitch_deg),
-                )
-            })
-            .collect()
-    };
+    if !common.is_empty() {
+        let n = common.len() as f32;
+        for (a, runs) in report.approaches.iter().zip(&on_common) {
+            let (roll, pitch) = runs
+                .values()
+                .fold((0.0f32, 0.0f32), |(r, p), t| (r + t.0, p + t.1));
+            tilt.insert(
+                a.name.clone(),
+                CommonTilt {
+                    mean_roll_deg: roll / n,
+                    mean_pitch_deg: pitch / n,
+                },
+            );
+        }
+    }
     let tasks: BTreeSet<usize> = common.iter().map(|&(task, _)| task).collect();
-    if tasks.len() >= 2 {
-        let mine = on_common(first);
-        for (a, s) in report.approaches.iter().zip(&stages).skip(1) {
-            let theirs = on_common(s);
+    let mut difference = BTreeMap::new();
+    if tasks.len() >= 2
+        && let Some((mine, others)) = on_common.split_first()
+    {
+        for (a, theirs) in report.approaches.iter().skip(1).zip(others) {
             let diff = |pick: fn(&(f32, f32)) -> f32| {
                 let d: Vec<(usize, f64)> = mine
                     .iter()
-                    .zip(&theirs)
+                    .zip(theirs)
                     .map(|((key, m), (_, t))| (key.0, f64::from(pick(m) - pick(t))))
                     .collect();
                 clustered_mean(&d)
@@ -119,25 +138,6 @@ pub fn common_successes(report: &EvalReport, stage: usize) -> Option<CommonSucce
                 TiltDifference {
                     roll_deg: diff(|r| r.0),
                     pitch_deg: diff(|r| r.1),
-                },
-            );
-        }
-    }
-    if !common.is_empty() {
-        let n = common.len() as f32;
-        for (a, s) in report.approaches.iter().zip(&stages) {
-            let on_common = s
-                .trial_results
-                .iter()
-                .filter(|t| common.contains(&(t.index, t.repeat)));
-            let (roll, pitch) = on_common.fold((0.0f32, 0.0f32), |(r, p), t| {
-                (r + t.mean_abs_roll_deg, p + t.mean_abs_pitch_deg)
-            });
-            tilt.insert(
-                a.name.clone(),
-                CommonTilt {
-                    mean_roll_deg: roll / n,
-                    mean_pitch_deg: pitch / n,
                 },
             );
         }

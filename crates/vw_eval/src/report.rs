@@ -20,9 +20,9 @@ use crate::paper::{PAPER_BEST_REWARD, PaperCell, paper_cell};
 /// "high"}, "mean_time_s", "mean_roll_deg", "mean_pitch_deg", ...}}, "common_successes":
 /// {"runs", "tasks", "tilt": {approach: {"mean_roll_deg", "mean_pitch_deg"}}, "first",
 /// "difference": {other approach: {"roll_deg": {"mean", "low", "high"}, "pitch_deg":
-/// {...}}}}}]}`; `trials` and
-/// `successes` count runs (tasks x repeats). `common_successes` (the runs every approach
-/// completed) is left out with a single approach.
+/// {...}}}}}]}`; `trials` and `successes` count runs (tasks x repeats).
+/// `common_successes` (the runs every approach completed) is left out with a single
+/// approach.
 /// Approaches are keyed in sorted order and nothing time-dependent is written, so the
 /// same seed gives the same file byte for byte.
 #[derive(Debug, Serialize)]
