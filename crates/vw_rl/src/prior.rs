@@ -92,6 +92,24 @@ impl PriorBank {
         self.means_at(&slots, obs)
     }
 
+    /// Like [`PriorBank::means`], and also the same step's actions in the environment's
+    /// units (`[obs.len(), ACT_DIM]`, before the division by `action_scale`; zero for
+    /// [`ActionPrior::None`]). One control step of every slot, like `means`.
+    pub fn means_and_actions(&mut self, obs: &[Observation]) -> (Vec<f32>, Vec<f32>) {
+        let scale = self.action_scale;
+        let mut means = Vec::with_capacity(obs.len() * ACT_DIM);
+        let mut actions = Vec::with_capacity(obs.len() * ACT_DIM);
+        for (i, o) in obs.iter().enumerate() {
+            let a = match self.controllers.get_mut(i) {
+                Some(Some(c)) => c.act(o),
+                _ => [0.0; ACT_DIM],
+            };
+            means.extend_from_slice(&[a[0] / scale[0], a[1] / scale[1]]);
+            actions.extend_from_slice(&a);
+        }
+        (means, actions)
+    }
+
     /// Like [`PriorBank::means`] for some slots only: observation `k` goes to slot
     /// `slots[k]` (the final observations of the episodes that just ended).
     pub fn means_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
@@ -161,6 +179,25 @@ mod tests {
             (fresh[2] - 0.75).abs() < 1e-6,
             "a new episode starts driving: {fresh:?}"
         );
+    }
+
+    #[test]
+    fn means_and_actions_are_one_step_in_both_units() {
+        let mut bank = PriorBank::new(ActionPrior::OptimisticRecovery, 2, [0.4, 1.0]);
+        let mut twin = PriorBank::new(ActionPrior::OptimisticRecovery, 2, [1.0, 1.0]);
+        let o = [obs(0.2, 0.5), obs(-0.1, 0.0)];
+        for _ in 0..25 {
+            let (means, actions) = bank.means_and_actions(&o);
+            assert_eq!(actions, twin.means(&o), "the actions are the planner's own");
+            assert_eq!(
+                means,
+                vec![actions[0] / 0.4, actions[1], actions[2] / 0.4, actions[3]]
+            );
+        }
+        // Slot 1 has stalled for 2.5 s: both banks back it out, so the state advanced once per call.
+        assert!(bank.means_and_actions(&o).1[2] < 0.0);
+        let none = PriorBank::new(ActionPrior::None, 2, [0.4, 1.0]).means_and_actions(&o);
+        assert_eq!(none, (vec![0.0; 4], vec![0.0; 4]));
     }
 
     #[test]

@@ -61,12 +61,14 @@ impl Trainer {
             RlError::config("warm_start.action_noise", ws.action_noise, &e.to_string())
         })?;
         // The teacher is the prior itself when there is one (the actor's labels are then
-        // zero and only the critic learns), else the optimistic planner.
+        // zero and only the critic learns; the prior's own actions are the labels), else
+        // the optimistic planner, stepped beside the (zero) prior.
         let teacher_kind = match self.config.ppo.action_prior {
             ActionPrior::None => ActionPrior::Optimistic,
             prior => prior,
         };
-        let mut teacher = PriorBank::new(teacher_kind, n, [1.0; ACT_DIM]);
+        let mut separate_teacher = (self.config.ppo.action_prior == ActionPrior::None)
+            .then(|| PriorBank::new(teacher_kind, n, [1.0; ACT_DIM]));
         let teacher_name = teacher_kind
             .controller()
             .map_or_else(default_teacher, |c| c.name().to_string());
@@ -83,9 +85,11 @@ impl Trainer {
         let mut rewards: Vec<f32> = Vec::with_capacity(ws.samples);
         let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
-            let prior = self.priors.means(&obs);
+            let (prior, labels) = match separate_teacher.as_mut() {
+                Some(teacher) => (self.priors.means(&obs), teacher.means(&obs)),
+                None => self.priors.means_and_actions(&obs),
+            };
             let x = self.observe(&obs, &prior, true)?;
-            let labels = teacher.means(&obs);
             let mut executed: Vec<Action> = Vec::with_capacity(n);
             for (label, p) in labels
                 .chunks_exact(ACT_DIM)
@@ -108,7 +112,9 @@ impl Trainer {
                 .collect();
             for (i, (info, &d)) in step.infos.iter().zip(&done).enumerate() {
                 if d {
-                    teacher.reset(i);
+                    if let Some(teacher) = separate_teacher.as_mut() {
+                        teacher.reset(i);
+                    }
                     self.priors.reset(i);
                     episodes += 1;
                     goals += usize::from(info.success);
