@@ -96,35 +96,37 @@ impl PriorBank {
     /// units (`[obs.len(), ACT_DIM]`, before the division by `action_scale`; zero for
     /// [`ActionPrior::None`]). One control step of every slot, like `means`.
     pub fn means_and_actions(&mut self, obs: &[Observation]) -> (Vec<f32>, Vec<f32>) {
-        let scale = self.action_scale;
-        let mut means = Vec::with_capacity(obs.len() * ACT_DIM);
-        let mut actions = Vec::with_capacity(obs.len() * ACT_DIM);
-        for (i, o) in obs.iter().enumerate() {
-            let a = match self.controllers.get_mut(i) {
-                Some(Some(c)) => c.act(o),
-                _ => [0.0; ACT_DIM],
-            };
-            means.extend_from_slice(&[a[0] / scale[0], a[1] / scale[1]]);
-            actions.extend_from_slice(&a);
-        }
-        (means, actions)
+        let slots: Vec<usize> = (0..obs.len()).collect();
+        let actions = self.actions_at(&slots, obs);
+        (self.in_policy_units(&actions), actions)
     }
 
     /// Like [`PriorBank::means`] for some slots only: observation `k` goes to slot
     /// `slots[k]` (the final observations of the episodes that just ended).
     pub fn means_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
-        let scale = self.action_scale;
+        let actions = self.actions_at(slots, obs);
+        self.in_policy_units(&actions)
+    }
+
+    /// One control step of the named slots: their actions in the environment's units,
+    /// `[obs.len(), ACT_DIM]` row-major (zero where a slot has no controller).
+    fn actions_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
         let mut out = Vec::with_capacity(obs.len() * ACT_DIM);
         for (&i, o) in slots.iter().zip(obs) {
             match self.controllers.get_mut(i) {
-                Some(Some(c)) => {
-                    let a = c.act(o);
-                    out.extend_from_slice(&[a[0] / scale[0], a[1] / scale[1]]);
-                }
+                Some(Some(c)) => out.extend_from_slice(&c.act(o)),
                 _ => out.extend_from_slice(&[0.0; ACT_DIM]),
             }
         }
         out
+    }
+
+    /// Environment-unit actions divided by `action_scale`.
+    fn in_policy_units(&self, actions: &[f32]) -> Vec<f32> {
+        actions
+            .chunks_exact(ACT_DIM)
+            .flat_map(|a| [a[0] / self.action_scale[0], a[1] / self.action_scale[1]])
+            .collect()
     }
 }
 
