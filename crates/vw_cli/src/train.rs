@@ -111,11 +111,19 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
             && v.iteration == state.iteration
         {
             // println through `suspend`: a hidden bar (no terminal) would drop it.
+            let tilt: Vec<String> = v
+                .mean_abs_roll_deg
+                .iter()
+                .zip(&v.mean_abs_pitch_deg)
+                .map(|(r, p)| format!("{r:.2}/{p:.2}"))
+                .collect();
             let line = format!(
-                "validation at iteration {}: goals per stage {:?}, mean return {:.0}{}",
+                "validation at iteration {}: goals per stage {:?}, mean return {:.0}, \
+                 |roll|/|pitch| deg [{}]{}",
                 v.iteration,
                 v.successes,
                 v.mean_return,
+                tilt.join(", "),
                 if state.best_iteration == Some(v.iteration) {
                     " (best so far)"
                 } else {
@@ -151,6 +159,8 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         final_weight: state.curriculum.weight(),
         best_mean_return_per_stage: best_per_stage(state, &config),
         wall_s: state.log.last().map_or(0.0, |r| r.wall_s),
+        best_iteration: state.best_iteration,
+        validations: state.validations.clone(),
     };
     let text = serde_json::to_string_pretty(&summary)?;
     std::fs::write(out.join("summary.json"), text)
@@ -186,6 +196,12 @@ pub struct Summary {
     pub best_mean_return_per_stage: Vec<Option<f32>>,
     /// Training wall time (s), over all resumed parts.
     pub wall_s: f64,
+    /// Iteration of the policy kept in `best/` (`None` without validation).
+    #[serde(default)]
+    pub best_iteration: Option<usize>,
+    /// Every validation: goals, mean return and mean |roll|/|pitch| per stage.
+    #[serde(default)]
+    pub validations: Vec<vw_rl::Validation>,
 }
 
 /// Reads one value of a record.

@@ -456,6 +456,10 @@ pub struct ValidationConfig {
     /// Base seed of the validation tasks (distinct from training and from the evaluation's
     /// 2024). Default 7000.
     pub seed: u64,
+    /// Also export every validated policy to `<run>/validated/iter_<NNNN>/` (about 70 kB
+    /// each), to study or re-select checkpoints after training; the run itself is
+    /// unchanged. Default false.
+    pub keep_each: bool,
 }
 
 impl Default for ValidationConfig {
@@ -464,6 +468,7 @@ impl Default for ValidationConfig {
             every: 20,
             trials: 50,
             seed: 7000,
+            keep_each: false,
         }
     }
 }

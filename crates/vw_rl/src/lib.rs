@@ -44,4 +44,6 @@ pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
 pub use prior::{ActionPrior, PriorBank};
 pub use record::IterationRecord;
-pub use trainer::{BEST_DIR, Trainer, TrainerState, Validation, best_per_stage};
+pub use trainer::{
+    BEST_DIR, Trainer, TrainerState, VALIDATED_DIR, Validation, best_per_stage, validated_dir,
+};

@@ -35,7 +35,7 @@ use crate::warm_start::WarmStartSummary;
 mod update;
 mod validation;
 
-pub use validation::{BEST_DIR, Validation};
+pub use validation::{BEST_DIR, VALIDATED_DIR, Validation, validated_dir};
 
 /// ChaCha8 stream of the action noise.
 pub const NOISE_STREAM: u64 = 40;

@@ -247,6 +247,7 @@ fn validation_keeps_the_best_policy_on_held_out_tasks() {
         every: 2,
         trials: 1,
         seed: 7000,
+        keep_each: false,
     };
     let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
     t.run(&mut no_hook()).unwrap();
@@ -271,6 +272,46 @@ fn validation_keeps_the_best_policy_on_held_out_tasks() {
     );
     assert_eq!(ck.manifest.state.iteration, best);
     drop(agent);
+    assert!(!dir.path().join(vw_rl::VALIDATED_DIR).exists());
+}
+
+#[test]
+fn keep_each_exports_every_validated_policy_without_changing_the_run() {
+    let run = |keep_each: bool| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut config = tiny(3);
+        config.validation = ValidationConfig {
+            every: 2,
+            trials: 1,
+            seed: 7000,
+            keep_each,
+        };
+        let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
+        t.run(&mut no_hook()).unwrap();
+        let validations = t.state().validations.clone();
+        (dir, validations)
+    };
+    let (_plain, without) = run(false);
+    let (dir, with) = run(true);
+    assert_eq!(
+        with, without,
+        "keeping checkpoints must not perturb training"
+    );
+    for v in &with {
+        assert_eq!(v.mean_abs_roll_deg.len(), 4);
+        assert_eq!(v.mean_abs_pitch_deg.len(), 4);
+        assert!(
+            v.mean_abs_roll_deg
+                .iter()
+                .chain(&v.mean_abs_pitch_deg)
+                .all(|d| d.is_finite() && *d >= 0.0 && *d < 90.0)
+        );
+        let at = vw_rl::validated_dir(dir.path(), v.iteration);
+        let ck = load_checkpoint(&at, &Default::default()).unwrap();
+        assert_eq!(ck.manifest.state.iteration, v.iteration);
+        assert!(ck.optim.is_none());
+        Agent::load(&at, &assets()).unwrap();
+    }
 }
 
 #[test]

@@ -18,6 +18,13 @@ pub struct Validation {
     pub successes: Vec<usize>,
     /// Mean return (paper's reward) over all trials.
     pub mean_return: f32,
+    /// Mean |roll| per stage (deg; mean over trials of each trial's mean), as in Table I.
+    /// Empty in checkpoints written before it was recorded.
+    #[serde(default)]
+    pub mean_abs_roll_deg: Vec<f32>,
+    /// Mean |pitch| per stage (deg), as `mean_abs_roll_deg`.
+    #[serde(default)]
+    pub mean_abs_pitch_deg: Vec<f32>,
 }
 
 impl Validation {
@@ -30,9 +37,22 @@ impl Validation {
 /// Directory of the best validated policy inside a run directory.
 pub const BEST_DIR: &str = "best";
 
+/// Directory, inside a run directory, of every validated policy when
+/// `validation.keep_each` is set: `validated/iter_<iteration, 4 digits>/`.
+pub const VALIDATED_DIR: &str = "validated";
+
+/// Where the policy validated after `iteration` iterations is kept (`keep_each`).
+#[must_use]
+pub fn validated_dir(run_dir: &std::path::Path, iteration: usize) -> std::path::PathBuf {
+    run_dir
+        .join(VALIDATED_DIR)
+        .join(format!("iter_{iteration:04}"))
+}
+
 impl Trainer {
     /// Runs the deterministic policy on the validation tasks of every stage (the paper's
-    /// reward) and, if it beats every earlier validation, exports it to `<run>/best/`.
+    /// reward) and, if it beats every earlier validation, exports it to `<run>/best/`;
+    /// with `validation.keep_each`, every validated policy also to `validated_dir`.
     pub fn validate(&mut self) -> Result<Validation> {
         let v = &self.config.validation;
         let stages: Vec<usize> = (1..=self.config.env.curriculum.len()).collect();
@@ -68,6 +88,8 @@ impl Trainer {
                 .map(|s| s.mean_return * s.trials as f32)
                 .sum::<f32>()
                 / n.max(1) as f32,
+            mean_abs_roll_deg: stages.iter().map(|s| s.mean_abs_roll_deg).collect(),
+            mean_abs_pitch_deg: stages.iter().map(|s| s.mean_abs_pitch_deg).collect(),
         };
         let better = self
             .state
@@ -77,16 +99,20 @@ impl Trainer {
         self.state.validations.push(validation.clone());
         if better {
             self.state.best_iteration = Some(validation.iteration);
+        }
+        let mut targets = Vec::new();
+        if better {
+            targets.push(self.run_dir.join(BEST_DIR));
+        }
+        if v.keep_each {
+            targets.push(validated_dir(&self.run_dir, validation.iteration));
+        }
+        if !targets.is_empty() {
             let mut state = self.state.clone();
             state.wall_s += self.started.elapsed().as_secs_f64();
-            save_checkpoint(
-                &self.run_dir.join(BEST_DIR),
-                &self.config,
-                &net,
-                None,
-                &self.encoder_sum,
-                &state,
-            )?;
+            for dir in &targets {
+                save_checkpoint(dir, &self.config, &net, None, &self.encoder_sum, &state)?;
+            }
         }
         Ok(validation)
     }
