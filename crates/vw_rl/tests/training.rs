@@ -239,16 +239,21 @@ fn bad_configs_are_refused_with_the_field_named() {
     );
 }
 
+/// Validation at the start, every 2 iterations and at the end, on one task per stage.
+fn validate_every_two(keep_each: bool) -> ValidationConfig {
+    ValidationConfig {
+        every: 2,
+        trials: 1,
+        seed: 7000,
+        keep_each,
+    }
+}
+
 #[test]
 fn validation_keeps_the_best_policy_on_held_out_tasks() {
     let dir = tempfile::tempdir().unwrap();
     let mut config = tiny(3);
-    config.validation = ValidationConfig {
-        every: 2,
-        trials: 1,
-        seed: 7000,
-        keep_each: false,
-    };
+    config.validation = validate_every_two(false);
     let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
     t.run(&mut no_hook()).unwrap();
     let state = t.state();
@@ -280,12 +285,7 @@ fn keep_each_exports_every_validated_policy_without_changing_the_run() {
     let run = |keep_each: bool| {
         let dir = tempfile::tempdir().unwrap();
         let mut config = tiny(3);
-        config.validation = ValidationConfig {
-            every: 2,
-            trials: 1,
-            seed: 7000,
-            keep_each,
-        };
+        config.validation = validate_every_two(keep_each);
         let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
         t.run(&mut no_hook()).unwrap();
         let validations = t.state().validations.clone();
