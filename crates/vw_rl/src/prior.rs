@@ -88,31 +88,34 @@ impl PriorBank {
     /// the actor's output is clipped and scaled like any policy output). Observation `i`
     /// goes to slot `i`; each call is one control step of every slot.
     pub fn means(&mut self, obs: &[Observation]) -> Vec<f32> {
-        let slots: Vec<usize> = (0..obs.len()).collect();
-        self.means_at(&slots, obs)
+        let actions = self.actions_at(0..obs.len(), obs);
+        self.to_policy_units(actions)
     }
 
     /// Like [`PriorBank::means`], and also the same step's actions in the environment's
     /// units (`[obs.len(), ACT_DIM]`, before the division by `action_scale`; zero for
     /// [`ActionPrior::None`]). One control step of every slot, like `means`.
     pub fn means_and_actions(&mut self, obs: &[Observation]) -> (Vec<f32>, Vec<f32>) {
-        let slots: Vec<usize> = (0..obs.len()).collect();
-        let actions = self.actions_at(&slots, obs);
-        (self.in_policy_units(&actions), actions)
+        let actions = self.actions_at(0..obs.len(), obs);
+        (self.to_policy_units(actions.clone()), actions)
     }
 
     /// Like [`PriorBank::means`] for some slots only: observation `k` goes to slot
     /// `slots[k]` (the final observations of the episodes that just ended).
     pub fn means_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
-        let actions = self.actions_at(slots, obs);
-        self.in_policy_units(&actions)
+        let actions = self.actions_at(slots.iter().copied(), obs);
+        self.to_policy_units(actions)
     }
 
     /// One control step of the named slots: their actions in the environment's units,
     /// `[obs.len(), ACT_DIM]` row-major (zero where a slot has no controller).
-    fn actions_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
+    fn actions_at(
+        &mut self,
+        slots: impl IntoIterator<Item = usize>,
+        obs: &[Observation],
+    ) -> Vec<f32> {
         let mut out = Vec::with_capacity(obs.len() * ACT_DIM);
-        for (&i, o) in slots.iter().zip(obs) {
+        for (i, o) in slots.into_iter().zip(obs) {
             match self.controllers.get_mut(i) {
                 Some(Some(c)) => out.extend_from_slice(&c.act(o)),
                 _ => out.extend_from_slice(&[0.0; ACT_DIM]),
@@ -121,12 +124,13 @@ impl PriorBank {
         out
     }
 
-    /// Environment-unit actions divided by `action_scale`.
-    fn in_policy_units(&self, actions: &[f32]) -> Vec<f32> {
+    /// Environment-unit actions divided by `action_scale`, in place.
+    fn to_policy_units(&self, mut actions: Vec<f32>) -> Vec<f32> {
+        for a in actions.chunks_exact_mut(ACT_DIM) {
+            a[0] /= self.action_scale[0];
+            a[1] /= self.action_scale[1];
+        }
         actions
-            .chunks_exact(ACT_DIM)
-            .flat_map(|a| [a[0] / self.action_scale[0], a[1] / self.action_scale[1]])
-            .collect()
     }
 }
 

@@ -97,11 +97,9 @@ impl Trainer {
             .iter()
             .all(|old| validation.score() > old.score());
         self.state.validations.push(validation.clone());
-        if better {
-            self.state.best_iteration = Some(validation.iteration);
-        }
         let mut targets = Vec::new();
         if better {
+            self.state.best_iteration = Some(validation.iteration);
             targets.push(self.run_dir.join(BEST_DIR));
         }
         if v.keep_each {
