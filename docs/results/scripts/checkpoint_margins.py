@@ -9,22 +9,25 @@ the 25 evaluation tasks (seed 2024) against the planners there (`reproduce/repor
 The margin is the largest, over stages 3-4 and roll/pitch, of the policy's mean minus the
 lower planner's (deg, all runs); below 0 meets the tilt item.
 """
-import json, os, sys
+import json
+import os
+import sys
+
+from tilt_margin import RESULTS, lower_planner, margin, stages, validation_margin
+
 vd = os.path.join(sys.argv[1], "validated")
-R = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-def st(p): return {s["stage"]: s["results"] for s in json.load(open(p))["stages"]}
-evb, valb = st(f"{R}/reproduce/report.json"), st(f"{R}/validation_tasks/report.json")
-def low(b, stg, k): return min(b[stg]["optimistic"][f"mean_{k}_deg"], b[stg]["naive"][f"mean_{k}_deg"])
+evb = lower_planner(os.path.join(RESULTS, "reproduce", "report.json"))
+valb = lower_planner(os.path.join(RESULTS, "validation_tasks", "report.json"))
 print("| iteration | validation goals | val margin | 25-task goals | 25-task st3; st4 roll/pitch | 25-task margin |")
 print("|---|---|---|---|---|---|")
 for it in sorted(os.listdir(vd)):
     m = json.load(open(f"{vd}/{it}/manifest.json"))["state"]["validations"][-1]
-    vm = max(t[s - 1] - low(valb, s, k) for s in (3, 4) for k, t in (("roll", m["mean_abs_roll_deg"]), ("pitch", m["mean_abs_pitch_deg"])))
+    vm = validation_margin(m, valb)
     p = f"{vd}/{it}/eval25/report.json"
     if not os.path.exists(p):
         print(f"| {m['iteration']} | {'/'.join(map(str, m['successes']))} | {vm:+.2f} | - | - | - |"); continue
-    e = st(p)
-    em = max(e[s]["rl"][f"mean_{k}_deg"] - low(evb, s, k) for s in (3, 4) for k in ("roll", "pitch"))
+    e = stages(p)
+    em = margin(lambda s, k: e[s]["rl"][f"mean_{k}_deg"], evb)
     g = "/".join(str(e[s]["rl"]["successes"]) for s in (1, 2, 3, 4))
     t = "; ".join(f"{e[s]['rl']['mean_roll_deg']:.2f}/{e[s]['rl']['mean_pitch_deg']:.2f}" for s in (3, 4))
     print(f"| {m['iteration']} | {'/'.join(map(str, m['successes']))} | {vm:+.2f} | {g} | {t} | {em:+.2f} |")

@@ -17,20 +17,15 @@ import json
 import os
 import sys
 
-RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+from tilt_margin import RESULTS, lower_planner, validation_margin
+
 summary = json.load(open(sys.argv[1]))
 base_path = sys.argv[2] if len(sys.argv) > 2 else os.path.join(RESULTS, "validation_tasks", "report.json")
-base = {s["stage"]: s["results"] for s in json.load(open(base_path))["stages"]}
-lower = {
-    (st, k): min(base[st]["optimistic"][f"mean_{k}_deg"], base[st]["naive"][f"mean_{k}_deg"])
-    for st in (3, 4)
-    for k in ("roll", "pitch")
-}
+lower = lower_planner(base_path)
 
 
 def margin(v):
-    tilt = {"roll": v["mean_abs_roll_deg"], "pitch": v["mean_abs_pitch_deg"]}
-    return max(tilt[k][st - 1] - lower[(st, k)] for st in (3, 4) for k in ("roll", "pitch"))
+    return validation_margin(v, lower)
 
 
 rows = [v for v in summary["validations"] if len(v.get("mean_abs_roll_deg", [])) == 4]
