@@ -8,6 +8,7 @@
 //! |----------------|---------------------|---------------------------------------------------|
 //! | `ConfigError`  | `ValueError`        | bad stage, unknown terrain, out-of-range config    |
 //! | `ActionError`  | `ValueError`        | NaN / infinite action, wrong action shape or count |
+//! | `ObservationError` | `ValueError`    | a policy given a wrong-shaped or non-finite observation |
 //! | `AssetError`   | `FileNotFoundError` | a scan or config file that cannot be read          |
 //! | `ResetNeeded`  | `RuntimeError`      | `step` before `reset` or after the episode ended   |
 //! | `VertiwheelError` itself (a `RuntimeError`) | | anything else (no valid task, simulator) |
@@ -31,6 +32,8 @@ pub enum Kind {
     Config,
     /// `ActionError` (a `ValueError`).
     Action,
+    /// `ObservationError` (a `ValueError`).
+    Observation,
     /// `AssetError` (a `FileNotFoundError`).
     Asset,
     /// `ResetNeeded` (a `RuntimeError`).
@@ -41,6 +44,7 @@ struct Classes {
     base: Py<PyType>,
     config: Py<PyType>,
     action: Py<PyType>,
+    observation: Py<PyType>,
     asset: Py<PyType>,
     reset: Py<PyType>,
 }
@@ -86,10 +90,16 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
                 "An invalid action: not finite, or the wrong shape.",
                 &[b.clone(), py.get_type::<PyValueError>()],
             )?,
+            observation: make_class(
+                py,
+                "ObservationError",
+                "An observation a policy cannot act on: wrong crop shape, or not finite.",
+                &[b.clone(), py.get_type::<PyValueError>()],
+            )?,
             asset: make_class(
                 py,
                 "AssetError",
-                "A data file (terrain scan, config file) that cannot be read.",
+                "A data file (terrain scan, config file, policy) that cannot be read.",
                 &[b.clone(), py.get_type::<PyFileNotFoundError>()],
             )?,
             reset: make_class(
@@ -110,6 +120,7 @@ pub fn class(py: Python<'_>, kind: Kind) -> PyResult<Bound<'_, PyType>> {
         Kind::Base => &c.base,
         Kind::Config => &c.config,
         Kind::Action => &c.action,
+        Kind::Observation => &c.observation,
         Kind::Asset => &c.asset,
         Kind::Reset => &c.reset,
     };
@@ -177,6 +188,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("VertiwheelError", Kind::Base),
         ("ConfigError", Kind::Config),
         ("ActionError", Kind::Action),
+        ("ObservationError", Kind::Observation),
         ("AssetError", Kind::Asset),
         ("ResetNeeded", Kind::Reset),
     ] {

@@ -1,6 +1,7 @@
 //! `vertiwheel._core`: the native half of the `vertiwheel` Python package.
 //!
-//! Thin pyo3 wrappers around [`vw_env::RockCrawlEnv`] and [`vw_env::VecEnv`]; the
+//! Thin pyo3 wrappers around [`vw_env::RockCrawlEnv`], [`vw_env::VecEnv`] and the
+//! trained policy ([`vw_rl::Agent`]); the
 //! Gymnasium classes themselves (spaces, `render_mode`, info dicts, registration) are the
 //! pure-Python `vertiwheel/__init__.py`. Observations leave Rust as numpy arrays that own
 //! the Rust buffers (no per-element copies); stepping and resetting run with the GIL
@@ -10,6 +11,7 @@
 mod config;
 mod env;
 mod errors;
+mod policy;
 mod render;
 mod vector;
 
@@ -23,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<env::Env>()?;
     m.add_class::<vector::VecEnv>()?;
+    m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(config::default_asset_dir, m)?)?;
     m.add_function(wrap_pyfunction!(config::terrain_presets, m)?)?;
     m.add_function(wrap_pyfunction!(config::default_config_toml, m)?)?;

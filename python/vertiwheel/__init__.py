@@ -10,9 +10,13 @@ Importing the package registers ``vertiwheel/RockCrawl-v0`` with Gymnasium::
     venv = gym.make_vec("vertiwheel/RockCrawl-v0", num_envs=8,
                         vectorization_mode="vector_entry_point")
 
+``vertiwheel.Policy()`` loads the bundled trained policy (or any ``vw train`` export) and
+maps the env's observations to actions, one episode at a time.
+
 Errors from the core are Python exceptions, all subclasses of ``VertiwheelError``:
-``ConfigError`` (a ``ValueError``), ``ActionError`` (a ``ValueError``), ``AssetError``
-(a ``FileNotFoundError``) and ``ResetNeeded`` (a ``RuntimeError``).
+``ConfigError`` (a ``ValueError``), ``ActionError`` (a ``ValueError``),
+``ObservationError`` (a ``ValueError``), ``AssetError`` (a ``FileNotFoundError``) and
+``ResetNeeded`` (a ``RuntimeError``).
 """
 
 from __future__ import annotations
@@ -24,12 +28,14 @@ from ._core import (
     ActionError,
     AssetError,
     ConfigError,
+    ObservationError,
     ResetNeeded,
     VertiwheelError,
     default_config_toml,
     terrain_presets,
 )
 from .env import RockCrawlEnv
+from .policy import Policy
 from .vector import RockCrawlVectorEnv
 
 __version__: str = _core.__version__
@@ -52,6 +58,8 @@ __all__ = [
     "ActionError",
     "AssetError",
     "ConfigError",
+    "ObservationError",
+    "Policy",
     "ResetNeeded",
     "RockCrawlEnv",
     "RockCrawlVectorEnv",

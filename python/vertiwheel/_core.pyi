@@ -17,8 +17,11 @@ class ConfigError(VertiwheelError, ValueError):
 class ActionError(VertiwheelError, ValueError):
     """An invalid action: not finite, or the wrong shape."""
 
+class ObservationError(VertiwheelError, ValueError):
+    """An observation a policy cannot act on: wrong crop shape, or not finite."""
+
 class AssetError(VertiwheelError, FileNotFoundError):
-    """A data file (terrain scan, config file) that cannot be read."""
+    """A data file (terrain scan, config file, policy) that cannot be read."""
 
 class ResetNeeded(VertiwheelError, RuntimeError):
     """step() called before reset() or after the episode ended."""
@@ -90,3 +93,21 @@ class VecEnv:
     ]: ...
     def observation_bounds(self) -> Dict[str, Any]: ...
     def render(self, index: int = 0, pixels_per_metre: float = 200.0) -> npt.NDArray[np.uint8]: ...
+
+class Policy:
+    def __init__(self, path: str, assets: str) -> None: ...
+    def reset(self) -> None: ...
+    def act(
+        self,
+        crop: F32,
+        heading_error: float,
+        speed: float,
+        roll: Optional[float] = None,
+        pitch: Optional[float] = None,
+    ) -> F32: ...
+    @property
+    def crop_size(self) -> int: ...
+    @property
+    def needs_tilt(self) -> bool: ...
+    @property
+    def path(self) -> str: ...

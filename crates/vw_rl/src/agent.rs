@@ -101,6 +101,17 @@ impl Agent {
         &self.dir
     }
 
+    /// Cells of the square elevation crop it takes (`size * size`).
+    pub fn crop_len(&self) -> usize {
+        self.features.encoder().crop_len()
+    }
+
+    /// Whether it reads the chassis roll and pitch (`ppo.tilt_input`) besides the crop,
+    /// the heading error and the speed.
+    pub fn uses_tilt(&self) -> bool {
+        self.features.tilt_input()
+    }
+
     /// Fresh prior controllers for `n` simultaneous episodes, to pass to
     /// [`Agent::act_batch`] (reset slot `i` when its episode ends).
     pub fn prior_bank(&self, n: usize) -> PriorBank {

@@ -46,6 +46,11 @@ impl FeatureExtractor {
         self.prior_input
     }
 
+    /// Whether rows end with the chassis roll and pitch (`ppo.tilt_input`).
+    pub fn tilt_input(&self) -> bool {
+        self.tilt_input
+    }
+
     /// Values per row: the latent size + 2 (+ 2 with the prior's action, + 2 with tilt).
     pub fn dim(&self) -> usize {
         self.encoder.latent()

@@ -1,0 +1,146 @@
+//! `vertiwheel._core.Policy`: a trained policy ([`vw_rl::Agent`]) that turns one
+//! observation into one action, for driving the env from Python or a robot's stack.
+
+use std::path::PathBuf;
+use std::sync::{Mutex, PoisonError};
+
+use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use vw_env::Observation;
+use vw_rl::{Agent, PriorBank, RlError};
+
+use crate::errors::{Kind, err};
+
+/// A trained actor (frozen encoder, observation normaliser, actor mean; no noise) and the
+/// state of its action prior for one episode at a time.
+#[pyclass(module = "vertiwheel._core")]
+#[derive(Debug)]
+pub struct Policy {
+    agent: Agent,
+    /// Behind a lock because the prior's controllers are `Send` but not `Sync`, and a
+    /// pyclass must be both; `&mut self` methods never contend for it.
+    priors: Mutex<PriorBank>,
+    crop_size: usize,
+}
+
+/// The exception class an RL error belongs to.
+fn kind_of(e: &RlError) -> Kind {
+    match e {
+        RlError::Io { .. } => Kind::Asset,
+        RlError::Learn(vw_learn::LearnError::Io { .. }) => Kind::Asset,
+        RlError::InvalidInput(_) | RlError::Learn(vw_learn::LearnError::InvalidInput(_)) => {
+            Kind::Observation
+        }
+        RlError::Config { .. } | RlError::ConfigParse { .. } => Kind::Config,
+        _ => Kind::Base,
+    }
+}
+
+fn rl_err(context: &str, e: &RlError) -> PyErr {
+    err(kind_of(e), format!("{context}: {e}"))
+}
+
+/// The prior's controllers (a panic while they were held leaves them usable: the worst is
+/// one step of a stale recovery state, and `reset` clears it).
+fn unlocked(priors: &mut Mutex<PriorBank>) -> &mut PriorBank {
+    priors.get_mut().unwrap_or_else(PoisonError::into_inner)
+}
+
+#[pymethods]
+impl Policy {
+    /// Loads the exported policy or checkpoint in `path`; its encoder is the one its config
+    /// names, by default `assets/swae`.
+    #[new]
+    // pyo3 extracts arguments by value.
+    #[allow(clippy::needless_pass_by_value)]
+    fn new(py: Python<'_>, path: PathBuf, assets: PathBuf) -> PyResult<Self> {
+        if !path.is_dir() {
+            return Err(err(
+                Kind::Asset,
+                format!("policy directory {} does not exist", path.display()),
+            ));
+        }
+        let agent = py
+            .detach(|| Agent::load(&path, &assets))
+            .map_err(|e| rl_err("cannot load the policy", &e))?;
+        let priors = agent.prior_bank(1);
+        let crop_size = agent.crop_len().isqrt();
+        Ok(Self {
+            agent,
+            priors: Mutex::new(priors),
+            crop_size,
+        })
+    }
+
+    /// Starts a new episode: the action prior's controller (stuck recovery) starts afresh.
+    fn reset(&mut self) {
+        unlocked(&mut self.priors).reset_all();
+    }
+
+    /// The action `[speed, steering]` (each in [-1, 1]) for one observation; `roll` and
+    /// `pitch` (rad) are needed only by a policy trained with `ppo.tilt_input`.
+    // pyo3 extracts arguments by value; the borrow guard is what is passed.
+    #[allow(clippy::needless_pass_by_value)]
+    #[pyo3(signature = (crop, heading_error, speed, roll=None, pitch=None))]
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        crop: PyReadonlyArray2<'py, f32>,
+        heading_error: f32,
+        speed: f32,
+        roll: Option<f32>,
+        pitch: Option<f32>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let n = self.crop_size;
+        if crop.shape() != [n, n] {
+            return Err(err(
+                Kind::Observation,
+                format!("crop must have shape ({n}, {n}), got {:?}", crop.shape()),
+            ));
+        }
+        let (roll, pitch) = match (self.agent.uses_tilt(), roll, pitch) {
+            (true, Some(r), Some(p)) => (r, p),
+            (true, _, _) => {
+                return Err(err(
+                    Kind::Observation,
+                    "this policy was trained with roll and pitch as input (ppo.tilt_input): \
+                     pass roll= and pitch= (rad, as info['roll'] and info['pitch'])",
+                ));
+            }
+            (false, r, p) => (r.unwrap_or(0.0), p.unwrap_or(0.0)),
+        };
+        let obs = Observation {
+            heading_error,
+            speed,
+            roll,
+            pitch,
+            crop: crop.as_array().iter().copied().collect(),
+        };
+        let actions = self
+            .agent
+            .act_batch(std::slice::from_ref(&obs), unlocked(&mut self.priors))
+            .map_err(|e| rl_err("cannot act on the observation", &e))?;
+        let action = actions
+            .first()
+            .ok_or_else(|| err(Kind::Base, "the policy returned no action"))?;
+        Ok(PyArray1::from_slice(py, action))
+    }
+
+    /// Cells per side of the elevation crop it takes.
+    #[getter]
+    fn crop_size(&self) -> usize {
+        self.crop_size
+    }
+
+    /// Whether `act` needs `roll` and `pitch`.
+    #[getter]
+    fn needs_tilt(&self) -> bool {
+        self.agent.uses_tilt()
+    }
+
+    /// The directory it was loaded from.
+    #[getter]
+    fn path(&self) -> String {
+        self.agent.dir().display().to_string()
+    }
+}

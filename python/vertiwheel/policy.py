@@ -1,0 +1,125 @@
+"""The trained policy, to drive the env (or a robot) from Python."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Mapping, Optional
+
+import numpy as np
+
+from . import _core
+from ._common import BUNDLED_ASSETS, PathLike
+
+
+def _policy_assets(assets: Optional[PathLike]) -> Path:
+    """Where the policy and its encoder are looked for: the ``assets=`` keyword,
+    ``$VW_ASSET_DIR``, then the package's bundled copy."""
+    if assets is not None:
+        path = Path(assets)
+    elif os.environ.get("VW_ASSET_DIR"):
+        path = Path(os.environ["VW_ASSET_DIR"])
+    else:
+        path = BUNDLED_ASSETS
+    if not path.is_dir():
+        raise _core.AssetError(f"asset directory {str(path)!r} does not exist")
+    return path
+
+
+def _scalar(obs: Mapping[str, Any], key: str) -> float:
+    a = np.asarray(obs[key], dtype=np.float32).reshape(-1)
+    if a.shape != (1,):
+        raise _core.ObservationError(f"obs[{key!r}] must hold one value, got shape {a.shape}")
+    return float(a[0])
+
+
+class Policy:
+    """A trained Vertiwheel policy: the frozen SWAE encoder of the elevation crop, the
+    observation normaliser and the actor's mean (no exploration noise), over the action
+    prior it was trained with (the optimistic planner with stuck recovery by default).
+
+    Deterministic: the same observations after ``reset()`` give the same actions. One
+    episode at a time (the prior keeps per-episode state): call ``reset()`` at each new
+    episode, and use one ``Policy`` per environment.
+
+    ::
+
+        import vertiwheel
+        env = vertiwheel.RockCrawlEnv(stage=3)
+        policy = vertiwheel.Policy()          # the bundled policy (Table I's rl)
+        obs, info = env.reset(seed=0)
+        policy.reset()
+        while True:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+            if terminated or truncated:
+                break
+
+    Args:
+        path: an exported policy (``<run>/best``) or checkpoint directory written by ``vw
+            train``; default ``<assets>/policy``, the bundled policy.
+        assets: the data directory holding ``swae/`` (the encoder the policy was trained
+            on, checked by checksum) and, by default, ``policy/``. Default
+            ``$VW_ASSET_DIR``, else the package's copy.
+
+    Raises:
+        AssetError: a directory or file that does not exist or cannot be read.
+        VertiwheelError: a policy that is corrupted, or was trained on another encoder.
+    """
+
+    def __init__(self, path: Optional[PathLike] = None, *, assets: Optional[PathLike] = None):
+        root = _policy_assets(assets)
+        policy_dir = Path(path) if path is not None else root / "policy"
+        self._core = _core.Policy(str(policy_dir), str(root))
+
+    @property
+    def path(self) -> str:
+        """The directory the policy was loaded from."""
+        return self._core.path
+
+    @property
+    def crop_size(self) -> int:
+        """Cells per side of the elevation crop it takes (64 for the bundled policy)."""
+        return self._core.crop_size
+
+    @property
+    def needs_tilt(self) -> bool:
+        """Whether ``act`` needs ``roll`` and ``pitch`` (a policy trained with
+        ``ppo.tilt_input``; the bundled one does not)."""
+        return self._core.needs_tilt
+
+    def reset(self) -> None:
+        """Starts a new episode (the prior's stuck-recovery state starts afresh)."""
+        self._core.reset()
+
+    def act(
+        self,
+        obs: Mapping[str, Any],
+        *,
+        roll: Optional[float] = None,
+        pitch: Optional[float] = None,
+    ) -> np.ndarray:
+        """The action ``[speed, steering]`` (float32, each in [-1, 1]) for one observation
+        of ``RockCrawlEnv`` (a dict with ``crop`` (n, n), ``heading_error`` and ``speed``).
+
+        ``roll`` and ``pitch`` (rad, ``info["roll"]`` / ``info["pitch"]`` or the robot's
+        IMU) only when ``needs_tilt``.
+
+        Raises:
+            ObservationError: a missing key, a crop of the wrong shape, a non-finite value.
+        """
+        for key in ("crop", "heading_error", "speed"):
+            if key not in obs:
+                raise _core.ObservationError(f"the observation has no {key!r}")
+        crop = np.ascontiguousarray(obs["crop"], dtype=np.float32)
+        if crop.ndim != 2:
+            raise _core.ObservationError(f"obs['crop'] must be 2-D, got shape {crop.shape}")
+        return self._core.act(
+            crop,
+            _scalar(obs, "heading_error"),
+            _scalar(obs, "speed"),
+            None if roll is None else float(roll),
+            None if pitch is None else float(pitch),
+        )
+
+    def __repr__(self) -> str:
+        return f"Policy(path={self.path!r})"
