@@ -1,10 +1,8 @@
-"""The package's bundled scan is the repository's, and an installed package finds it."""
+"""The package's bundled scan and policy are the repository's, and an installed package
+finds them."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,7 +10,7 @@ import pytest
 import vertiwheel
 from vertiwheel._common import BUNDLED_ASSETS
 
-from conftest import REPO
+from conftest import REPO, run_outside_repo
 
 
 def test_bundled_scan_is_the_repository_scan() -> None:
@@ -24,18 +22,34 @@ def test_bundled_scan_is_the_repository_scan() -> None:
 
 
 def test_installed_package_builds_scan_terrains_from_its_own_data(tmp_path: Path) -> None:
-    """In a directory without assets/ and without VW_ASSET_DIR."""
-    env = {k: v for k, v in os.environ.items() if k != "VW_ASSET_DIR"}
     code = (
         "import vertiwheel, numpy as np\n"
         "e = vertiwheel.RockCrawlEnv(stage=4, terrain='scan_patches')\n"
         "o, _ = e.reset(seed=0)\n"
         "print(o['crop'].shape)\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
+    assert "(64, 64)" in run_outside_repo(code, tmp_path)
+
+
+def test_bundled_policy_files_are_the_repository_policy() -> None:
+    for part in ("policy/config.toml", "policy/manifest.json", "policy/model.bpk",
+                 "swae/config.toml", "swae/encoder.toml", "swae/weights.bpk"):
+        repo_file = REPO / "assets" / part
+        if not repo_file.is_file():
+            pytest.skip("not run from a repository checkout")
+        assert (BUNDLED_ASSETS / part).read_bytes() == repo_file.read_bytes(), part
+
+
+def test_installed_package_loads_its_own_policy(tmp_path: Path) -> None:
+    code = (
+        "import vertiwheel\n"
+        "p = vertiwheel.Policy()\n"
+        "e = vertiwheel.RockCrawlEnv(stage=1)\n"
+        "o, _ = e.reset(seed=0)\n"
+        "print(p.act(o).shape, p.path)\n"
     )
-    assert "(64, 64)" in out.stdout
+    out = run_outside_repo(code, tmp_path)
+    assert "(2,)" in out and "vertiwheel" in out
 
 
 def test_package_metadata() -> None:

@@ -3,10 +3,7 @@ and bad policies or observations raise clear errors."""
 
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +11,6 @@ import pytest
 
 import vertiwheel
 from vertiwheel._common import BUNDLED_ASSETS
-
-from conftest import REPO
 
 
 def run_episode(policy: vertiwheel.Policy, stage: int, seed: int):
@@ -34,15 +29,6 @@ def run_episode(policy: vertiwheel.Policy, stage: int, seed: int):
 @pytest.fixture(scope="module")
 def policy() -> vertiwheel.Policy:
     return vertiwheel.Policy()
-
-
-def test_bundled_policy_files_are_the_repository_policy() -> None:
-    for part in ("policy/config.toml", "policy/manifest.json", "policy/model.bpk",
-                 "swae/config.toml", "swae/encoder.toml", "swae/weights.bpk"):
-        repo_file = REPO / "assets" / part
-        if not repo_file.is_file():
-            pytest.skip("not run from a repository checkout")
-        assert (BUNDLED_ASSETS / part).read_bytes() == repo_file.read_bytes(), part
 
 
 def test_bundled_policy_reaches_stage_one_goals(policy: vertiwheel.Policy) -> None:
@@ -132,19 +118,3 @@ def test_bad_observations_are_observation_errors(policy: vertiwheel.Policy) -> N
             policy.act(o)
     # A bad observation leaves the policy usable.
     assert policy.act(obs).shape == (2,)
-
-
-def test_installed_package_loads_its_own_policy(tmp_path: Path) -> None:
-    """In a directory without assets/ and without VW_ASSET_DIR."""
-    env = {k: v for k, v in os.environ.items() if k != "VW_ASSET_DIR"}
-    code = (
-        "import vertiwheel\n"
-        "p = vertiwheel.Policy()\n"
-        "e = vertiwheel.RockCrawlEnv(stage=1)\n"
-        "o, _ = e.reset(seed=0)\n"
-        "print(p.act(o).shape, p.path)\n"
-    )
-    out = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
-    )
-    assert "(2,)" in out.stdout and "vertiwheel" in out.stdout
