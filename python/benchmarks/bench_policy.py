@@ -5,8 +5,9 @@
 Collects 100 observations by driving the bundled policy on a stage-``--stage`` env
 (seed 0, reset when an episode ends), then times ``--repeats`` runs of ``--calls``
 ``act`` calls cycling through them, one thread, and prints the median per call. The
-encoder + MLP part is the Rust decision that `vw bench ppo` times (docs/BENCHMARKS.md); the
-difference is the binding: the dict lookups, the crop copy and the array it returns.
+work is the encoder + MLP part of the decision that `vw bench ppo` times, plus the
+binding (dict lookups, the crop copy, the returned array); docs/BENCHMARKS.md compares
+the two.
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@ use std::sync::{Mutex, PoisonError};
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use vw_env::Observation;
-use vw_rl::{Agent, PriorBank, RlError};
+use vw_rl::{Agent, PriorBank, RlError, bundled_policy_dir};
 
+use crate::config::resolve_assets;
 use crate::errors::{Kind, err};
 
 /// A trained actor (frozen encoder, observation normaliser, actor mean; no noise) and the
@@ -48,12 +49,14 @@ fn unlocked(priors: &mut Mutex<PriorBank>) -> &mut PriorBank {
 
 #[pymethods]
 impl Policy {
-    /// Loads the exported policy or checkpoint in `path`; its encoder is the one its config
-    /// names, by default `assets/swae`.
+    /// Loads the exported policy or checkpoint in `path` (default `assets/policy`, the
+    /// bundled one); its encoder is the one its config names, by default `assets/swae`.
+    /// `assets` falls back as the envs' does (`$VW_ASSET_DIR`, then the checkout).
     #[new]
-    // pyo3 extracts arguments by value.
-    #[allow(clippy::needless_pass_by_value)]
-    fn new(py: Python<'_>, path: PathBuf, assets: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path=None, assets=None))]
+    fn new(py: Python<'_>, path: Option<PathBuf>, assets: Option<PathBuf>) -> PyResult<Self> {
+        let assets = resolve_assets(assets)?;
+        let path = path.unwrap_or_else(|| bundled_policy_dir(&assets));
         if !path.is_dir() {
             return Err(err(
                 Kind::Asset,

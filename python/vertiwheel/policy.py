@@ -2,28 +2,12 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Any, Mapping, Optional
 
 import numpy as np
 
 from . import _core
-from ._common import BUNDLED_ASSETS, PathLike
-
-
-def _policy_assets(assets: Optional[PathLike]) -> Path:
-    """Where the policy and its encoder are looked for: the ``assets=`` keyword,
-    ``$VW_ASSET_DIR``, then the package's bundled copy."""
-    if assets is not None:
-        path = Path(assets)
-    elif os.environ.get("VW_ASSET_DIR"):
-        path = Path(os.environ["VW_ASSET_DIR"])
-    else:
-        path = BUNDLED_ASSETS
-    if not path.is_dir():
-        raise _core.AssetError(f"asset directory {str(path)!r} does not exist")
-    return path
+from ._common import PathLike, resolve_assets
 
 
 def _scalar(obs: Mapping[str, Any], key: str) -> float:
@@ -67,9 +51,7 @@ class Policy:
     """
 
     def __init__(self, path: Optional[PathLike] = None, *, assets: Optional[PathLike] = None):
-        root = _policy_assets(assets)
-        policy_dir = Path(path) if path is not None else root / "policy"
-        self._core = _core.Policy(str(policy_dir), str(root))
+        self._core = _core.Policy(None if path is None else str(path), resolve_assets(assets))
 
     @property
     def path(self) -> str:
