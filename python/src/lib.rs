@@ -1,7 +1,7 @@
 //! `vertiwheel._core`: the native half of the `vertiwheel` Python package.
 //!
 //! Thin pyo3 wrappers around [`vw_env::RockCrawlEnv`], [`vw_env::VecEnv`] and the
-//! trained policy ([`vw_rl::Agent`]); the
+//! trained policy ([`vw_policy::Agent`]); the
 //! Gymnasium classes themselves (spaces, `render_mode`, info dicts, registration) are the
 //! pure-Python `vertiwheel/__init__.py`. Observations leave Rust as numpy arrays that own
 //! the Rust buffers (no per-element copies); stepping and resetting run with the GIL

@@ -1,4 +1,4 @@
-//! `vertiwheel._core.Policy`: a trained policy ([`vw_rl::Agent`]) that turns one
+//! `vertiwheel._core.Policy`: a trained policy ([`vw_policy::Agent`]) that turns one
 //! observation into one action, for driving the env from Python or a robot's stack.
 
 use std::path::PathBuf;
@@ -7,7 +7,7 @@ use std::sync::{Mutex, PoisonError};
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use vw_env::Observation;
-use vw_rl::{Agent, PriorBank, RlError, bundled_policy_dir};
+use vw_policy::{Agent, AgentError, PriorBank, bundled_policy_dir};
 
 use crate::config::resolve_assets;
 use crate::errors::{Kind, err};
@@ -24,20 +24,21 @@ pub struct Policy {
     crop_size: usize,
 }
 
-/// The exception class an RL error belongs to.
-fn kind_of(e: &RlError) -> Kind {
+/// The exception class a policy error belongs to.
+fn kind_of(e: &AgentError) -> Kind {
     match e {
-        RlError::Io { .. } => Kind::Asset,
-        RlError::Learn(vw_learn::LearnError::Io { .. }) => Kind::Asset,
-        RlError::InvalidInput(_) | RlError::Learn(vw_learn::LearnError::InvalidInput(_)) => {
+        AgentError::Io { .. } => Kind::Asset,
+        AgentError::Swae(vw_swae::SwaeError::Io { .. }) => Kind::Asset,
+        AgentError::InvalidInput(_) | AgentError::Swae(vw_swae::SwaeError::InvalidInput(_)) => {
             Kind::Observation
         }
-        RlError::Config { .. } | RlError::ConfigParse { .. } => Kind::Config,
+        AgentError::Prior(_) => Kind::Observation,
+        AgentError::Config { .. } => Kind::Config,
         _ => Kind::Base,
     }
 }
 
-fn rl_err(context: &str, e: &RlError) -> PyErr {
+fn rl_err(context: &str, e: &AgentError) -> PyErr {
     err(kind_of(e), format!("{context}: {e}"))
 }
 

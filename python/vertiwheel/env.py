@@ -31,9 +31,11 @@ class RockCrawlEnv(gym.Env):
     along the heading (m/s). Action: ``Box(-1, 1, (2,))`` ``[speed, steering]``, clipped;
     NaN raises ``ActionError``.
 
-    ``terminated`` on reaching the goal (0.3 m), rolling over, leaving the map or a physics
-    fault; ``truncated`` at the 15 s time limit (the env truncates itself: no
-    ``TimeLimit`` wrapper is needed). ``info`` holds every reward term
+    ``terminated`` on reaching the goal (0.3 m), rolling over or leaving the map;
+    ``truncated`` at the 15 s time limit (the env truncates itself: no ``TimeLimit``
+    wrapper is needed) or on a physics fault, which is the simulator's failure, not a
+    state of the task (``termination`` then reads "fault: ..." and the observation is the
+    last valid one). ``info`` holds every reward term
     (``reward_progress``, ``reward_stuck``, ``reward_rollover``, ``reward_timeout``,
     ``reward_goal``, ``reward_failure``, ``reward_tilt``, ``reward_action_rate``,
     ``reward_tilt_rate``; they sum to the reward),

@@ -64,7 +64,7 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
         let (mut obs, _) = env.reset(Some(r as u64), ResetOptions::default())?;
         let (t0, c0) = (Instant::now(), thread_cpu_s());
         for _ in 0..args.steps {
-            let s = env.step(policy.act(&obs))?;
+            let s = env.step(policy.act(&obs)?)?;
             obs = if s.terminated || s.truncated {
                 env.reset(None, ResetOptions::default())?.0
             } else {
@@ -92,11 +92,11 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
             .collect();
         let t0 = Instant::now();
         for _ in 0..args.steps {
-            let actions: Vec<_> = planners
+            let actions = planners
                 .iter_mut()
                 .zip(&obs)
                 .map(|(p, o)| p.act(o))
-                .collect();
+                .collect::<Result<Vec<_>, _>>()?;
             obs = venv.step(&actions)?.obs;
         }
         vwall.push(t0.elapsed().as_secs_f64());

@@ -7,7 +7,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
-use vw_rl::{Agent, TrainConfig, Trainer, bundled_policy_dir};
+use vw_policy::{Agent, bundled_policy_dir};
+use vw_rl::{TrainConfig, Trainer};
 use vw_terrain::{CropSampler, Pose2};
 
 #[derive(Debug, Args)]

@@ -7,10 +7,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vw_env::EnvConfig;
+use vw_eval::LearnedPolicyFactory;
 use vw_eval::{
     EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
 };
-use vw_rl::{Agent, LearnedPolicyFactory, bundled_policy_dir};
+use vw_policy::{Agent, bundled_policy_dir};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -76,7 +77,7 @@ fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitter, S
 /// a policy comes from when there is none.
 pub fn load_agent(dir: Option<&Path>, assets: &Path) -> Result<Agent> {
     let dir = dir.map_or_else(|| bundled_policy_dir(assets), Path::to_path_buf);
-    if !dir.join(vw_rl::checkpoint::MANIFEST_FILE).is_file() {
+    if !dir.join(vw_policy::checkpoint::MANIFEST_FILE).is_file() {
         bail!(
             "no trained policy in {} (train one with `vw train` or `vw reproduce`, or pass \
              --policy DIR)",
@@ -120,10 +121,10 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let naive = Naive(planners.naive);
     let recovering = OptimisticRecovery(planners.optimistic, planners.recovery);
     let learned = if args.approach.iter().any(|a| a.trim() == "rl") {
-        Some(LearnedPolicyFactory(Arc::new(load_agent(
-            args.policy.as_deref(),
-            assets,
-        )?)))
+        Some(LearnedPolicyFactory::new(
+            Arc::new(load_agent(args.policy.as_deref(), assets)?),
+            "rl",
+        ))
     } else {
         None
     };

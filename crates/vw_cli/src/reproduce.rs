@@ -14,8 +14,10 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
+use vw_eval::LearnedPolicyFactory;
 use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory};
-use vw_rl::{Agent, LearnedPolicyFactory, Trainer, find_checkpoint};
+use vw_policy::Agent;
+use vw_rl::{Trainer, find_checkpoint};
 
 use crate::eval::run_eval;
 use crate::terrain::{RuggedSource, StagesArgs, stages};
@@ -123,7 +125,7 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
     } else {
         println!(
             "[2/4] reusing the bundled SWAE encoder ({}; --pretrain-swae trains a new one)",
-            vw_learn::bundled_encoder_dir(assets).display()
+            vw_swae::bundled_encoder_dir(assets).display()
         );
     }
     timing.swae_s = t.elapsed().as_secs_f64();
@@ -161,7 +163,7 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
     println!("evaluating the policy in {}", policy.display());
     let agent = Agent::load(&policy, assets)
         .with_context(|| format!("loading the trained policy {}", policy.display()))?;
-    let learned = LearnedPolicyFactory(Arc::new(agent));
+    let learned = LearnedPolicyFactory::new(Arc::new(agent), "rl");
     let optimistic = Optimistic::default();
     let naive = Naive::default();
     let approaches: [&dyn PolicyFactory; 3] = [&learned, &optimistic, &naive];

@@ -9,10 +9,10 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use vw_learn::checkpoint::{CONFIG_FILE, load_checkpoint};
-use vw_learn::dataset::{build_sources, dataset_paths, fingerprint};
-use vw_learn::eval::reconstruct;
-use vw_learn::{
+use vw_swae::checkpoint::{CONFIG_FILE, load_checkpoint};
+use vw_swae::dataset::{build_sources, dataset_paths, fingerprint};
+use vw_swae::eval::reconstruct;
+use vw_swae::{
     CropDataset, Device, EpochRecord, EvalReport, FrozenEncoder, SwaeConfig, TrainingSummary,
     evaluate, generate_datasets, save_checkpoint, train,
 };
@@ -243,7 +243,7 @@ pub(crate) fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
         final_loss: last.losses.loss,
         heldout_rmse_m: last.heldout_rmse_m,
         wall_s: trained.wall_s,
-        vw_learn_version: env!("CARGO_PKG_VERSION").into(),
+        vw_swae_version: env!("CARGO_PKG_VERSION").into(),
         terrain_fingerprint: format!("{:016x}", train_set.terrain_fingerprint()),
     };
     save_checkpoint(&a.out, &config, &trained.model, &trained.norm, summary)?;
@@ -529,7 +529,7 @@ fn write_eval(
     dir: &Path,
     report: &EvalReport,
     config: &SwaeConfig,
-    model: &vw_learn::Swae,
+    model: &vw_swae::Swae,
     heldout: &CropDataset,
     show: usize,
     device: &Device,
@@ -564,7 +564,7 @@ fn eval_cmd(a: &EvalArgs, assets: &Path) -> Result<()> {
     let dir = a
         .model
         .clone()
-        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
+        .unwrap_or_else(|| vw_swae::bundled_encoder_dir(assets));
     let device = Device::default();
     let ck = load_checkpoint(&dir, &device)
         .with_context(|| format!("loading the checkpoint in {}", dir.display()))?;
@@ -602,7 +602,7 @@ fn bench(a: &BenchArgs, assets: &Path) -> Result<()> {
     let dir = a
         .model
         .clone()
-        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
+        .unwrap_or_else(|| vw_swae::bundled_encoder_dir(assets));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.max(1))
         .build()?;

@@ -2,6 +2,7 @@
 
 use crate::env::{ResetOptions, RockCrawlEnv, Step};
 use crate::error::{EnvError, Result};
+use crate::info::Termination;
 use crate::spaces::{Action, Observation};
 use crate::task::Task;
 
@@ -70,14 +71,15 @@ pub fn check_env(env: &mut RockCrawlEnv, seed: u64, steps: usize) -> Result<Chec
         if s.terminated && s.truncated {
             return fail(format!("step {i}: terminated and truncated at once"));
         }
-        if s.truncated && i + 1 != max_steps {
+        let fault = matches!(s.info.termination, Some(Termination::Fault(_)));
+        if s.truncated && !fault && i + 1 != max_steps {
             return fail(format!(
                 "step {i}: truncated before the time limit ({max_steps} steps)"
             ));
         }
-        if s.terminated != s.info.termination.is_some() {
+        if s.terminated != (s.info.termination.is_some() && !fault) || (fault && !s.truncated) {
             return fail(format!(
-                "step {i}: `terminated` disagrees with info.termination"
+                "step {i}: `terminated`/`truncated` disagree with info.termination"
             ));
         }
     }

@@ -23,17 +23,19 @@ pub struct ResetOptions {
 }
 
 /// One `step`'s result, with Gymnasium's semantics: `terminated` when the episode ended
-/// in a terminal state (goal, roll-over, off the map, physics fault), `truncated` when the
-/// time limit cut it short. Never both.
+/// in a terminal state of the task (goal, roll-over, off the map), `truncated` when
+/// something outside the task cut it short: the time limit, or a physics fault (then
+/// `obs` is the last valid observation, the faulted state having none, and
+/// `info.termination` says `Fault`). Never both.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
     /// Observation after the step.
     pub obs: Observation,
     /// Reward of the step (`info.terms.total()`).
     pub reward: f32,
-    /// Reached a terminal state.
+    /// Reached a terminal state of the task.
     pub terminated: bool,
-    /// Hit the time limit.
+    /// Hit the time limit, or the simulator faulted.
     pub truncated: bool,
     /// Diagnostics, every reward term included.
     pub info: StepInfo,
@@ -272,8 +274,9 @@ impl RockCrawlEnv {
                 };
                 (info, terminated, truncated)
             }
-            // A physics fault ends the episode without reward: it is the simulator's
-            // failure, not the agent's, and the state it left is not trustworthy.
+            // A physics fault ends the episode without reward, as a truncation: it is the
+            // simulator's failure, not a state of the task, and the state it left is not
+            // trustworthy (the observation is the last valid one).
             (None, fault) => {
                 let info = StepInfo {
                     terms: RewardTerms::default(),
@@ -287,7 +290,7 @@ impl RockCrawlEnv {
                     position: episode.last_position,
                     termination: Some(Termination::Fault(fault.unwrap_or_default())),
                 };
-                (info, true, false)
+                (info, false, true)
             }
         };
         episode.done = terminated || truncated;

@@ -24,7 +24,7 @@ pub use config::{ENV_ID, EnvConfig, TerrainChoice};
 pub use env::{ResetOptions, RockCrawlEnv, Step};
 pub use error::{EnvError, Result};
 pub use info::{ResetInfo, StepInfo, Termination};
-pub use policy::Policy;
+pub use policy::{Policy, PolicyError};
 pub use reward::{RewardConfig, RewardTerms, StepOutcome, TiltBasis};
 pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
 pub use task::{FootprintFit, Task, TaskConfig, footprint_fit, sample_task, wrap_angle};

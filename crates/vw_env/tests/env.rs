@@ -375,3 +375,57 @@ fn a_missing_terrain_file_is_a_clear_error() {
     assert!(err.to_string().contains("/no/such/scan.bmp"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// An env whose fault limits a moving vehicle exceeds: wheels spinning faster than
+/// 5 rad/s count as an explosion, so driving injects a physics fault.
+fn faulting_config() -> EnvConfig {
+    let mut cfg = EnvConfig::stage(1);
+    cfg.sim.fault.max_angular_speed = 5.0;
+    cfg
+}
+
+/// A fault is the simulator's failure, not a state of the task: the episode is truncated
+/// (Gymnasium), the termination says `Fault`, the observation is the last valid one and
+/// the step pays no reward; the vector env autoresets it with that observation final.
+#[test]
+fn a_physics_fault_truncates_from_the_last_valid_observation() {
+    let mut e = RockCrawlEnv::new(faulting_config(), &asset_dir()).unwrap();
+    let (mut obs, _) = e.reset(Some(4), ResetOptions::default()).unwrap();
+    let faulted = (0..50)
+        .find_map(|_| {
+            let s = e.step([1.0, 0.0]).unwrap();
+            if s.terminated || s.truncated {
+                return Some((s, obs.clone()));
+            }
+            obs = s.obs;
+            None
+        })
+        .expect("full throttle spins the wheels past the limit");
+    let (s, last_valid) = faulted;
+    assert!(
+        matches!(s.info.termination, Some(Termination::Fault(_))),
+        "{:?}",
+        s.info.termination
+    );
+    assert!(s.truncated && !s.terminated);
+    assert_eq!(s.obs, last_valid);
+    assert_eq!(s.reward, 0.0);
+    assert!(e.step([0.0, 0.0]).is_err(), "the episode is over");
+
+    let mut venv = VecEnv::new(&faulting_config(), 2, &asset_dir()).unwrap();
+    let mut obs = venv.reset(Some(4)).unwrap();
+    for _ in 0..50 {
+        let s = venv.step(&[[1.0, 0.0], [0.0, 0.0]]).unwrap();
+        if s.truncated[0] {
+            assert!(matches!(
+                s.infos[0].termination,
+                Some(Termination::Fault(_))
+            ));
+            assert_eq!(s.final_obs[0].as_ref(), Some(&obs[0]));
+            assert!(!s.truncated[1], "the standing vehicle does not fault");
+            return;
+        }
+        obs = s.obs;
+    }
+    panic!("the vector env's driving vehicle never faulted");
+}

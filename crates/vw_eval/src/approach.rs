@@ -1,9 +1,12 @@
 //! The drivers under evaluation, and how to make a fresh one per trial.
 
+use std::sync::Arc;
+
 use vw_env::Policy;
 use vw_planners::{
     NaiveConfig, NaivePlanner, OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig,
 };
+use vw_policy::{Agent, LearnedPolicy};
 
 /// Makes a fresh policy for each trial (trials run in parallel, each with its own).
 pub trait PolicyFactory: Sync {
@@ -54,5 +57,38 @@ impl PolicyFactory for OptimisticRecovery {
 
     fn make(&self) -> Box<dyn Policy> {
         Box::new(Recovering::new(OptimisticPlanner::new(self.0), self.1))
+    }
+}
+
+/// A trained policy ([`Agent`]): a fresh [`LearnedPolicy`] per trial, all sharing one
+/// agent, under the report name it was given.
+#[derive(Debug, Clone)]
+pub struct LearnedPolicyFactory {
+    agent: Arc<Agent>,
+    name: String,
+}
+
+impl LearnedPolicyFactory {
+    /// Trials of `agent` reported as `name`.
+    pub fn new(agent: Arc<Agent>, name: impl Into<String>) -> Self {
+        Self {
+            agent,
+            name: name.into(),
+        }
+    }
+
+    /// The shared agent.
+    pub fn agent(&self) -> &Arc<Agent> {
+        &self.agent
+    }
+}
+
+impl PolicyFactory for LearnedPolicyFactory {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn make(&self) -> Box<dyn Policy> {
+        Box::new(LearnedPolicy::new(self.agent.clone(), self.name.clone()))
     }
 }

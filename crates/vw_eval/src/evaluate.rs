@@ -101,6 +101,9 @@ pub struct StageResult {
     pub mean_return: f32,
     /// Trials ended by a physics fault (should be 0).
     pub faults: usize,
+    /// Trials the policy could not finish because it failed to act (should be 0; the
+    /// messages are in `trial_results`).
+    pub policy_errors: usize,
     /// The paper's numbers for this approach and stage, if any.
     pub paper: Option<PaperCell>,
     /// Every run, ordered by task, then repeat.
@@ -179,6 +182,10 @@ impl StageResult {
             faults: trial_results
                 .iter()
                 .filter(|t| matches!(t.termination, Some(vw_env::Termination::Fault(_))))
+                .count(),
+            policy_errors: trial_results
+                .iter()
+                .filter(|t| t.policy_error.is_some())
                 .count(),
             paper: paper_cell(approach, stage),
             trial_results,

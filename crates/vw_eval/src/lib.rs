@@ -11,7 +11,7 @@ mod paper;
 mod report;
 mod trial;
 
-pub use approach::{Naive, Optimistic, OptimisticRecovery, PolicyFactory};
+pub use approach::{LearnedPolicyFactory, Naive, Optimistic, OptimisticRecovery, PolicyFactory};
 pub use common::{CommonSuccesses, CommonTilt, PairedDifference, TiltDifference, common_successes};
 pub use error::{EvalError, Result};
 pub use evaluate::{

@@ -54,6 +54,7 @@ struct JsonCell {
     mean_pitch_deg: f32,
     mean_return: f32,
     faults: usize,
+    policy_errors: usize,
     paper: Option<PaperCell>,
 }
 
@@ -146,6 +147,7 @@ fn json_cell(s: &StageResult) -> JsonCell {
         mean_pitch_deg: s.mean_abs_pitch_deg,
         mean_return: s.mean_return,
         faults: s.faults,
+        policy_errors: s.policy_errors,
         paper: s.paper,
     }
 }
@@ -304,7 +306,28 @@ pub fn markdown(report: &EvalReport) -> String {
         md,
         "\nPhysics faults: {faults}. Trajectory plots: `plots/stage<k>_<approach>.png`."
     );
+    policy_error_lines(&mut md, report);
     md
+}
+
+/// The trials a policy could not finish, one line per approach and stage with the first
+/// message (every message is in `trials.json`); nothing when there are none.
+fn policy_error_lines(md: &mut String, report: &EvalReport) {
+    for a in &report.approaches {
+        for s in a.stages.iter().filter(|s| s.policy_errors > 0) {
+            let first = s
+                .trial_results
+                .iter()
+                .find_map(|t| t.policy_error.as_deref())
+                .unwrap_or_default();
+            let _ = writeln!(
+                md,
+                "\n**Policy errors**: {} stage {}: {} of {} trials stopped because the policy \
+                 could not act, counted as failures (first: {first}).",
+                a.name, s.stage, s.policy_errors, s.trials
+            );
+        }
+    }
 }
 
 /// With repeats: the expected successes' intervals, and each approach against the first
@@ -470,7 +493,7 @@ pub fn csv(report: &EvalReport) -> String {
     let mut out = String::from(
         "approach,stage,successes,trials,mean_time_s,mean_abs_roll_deg,mean_abs_pitch_deg,mean_return,faults,\
          paper_successes,paper_mean_time_s,paper_mean_abs_roll_deg,paper_mean_abs_pitch_deg,\
-         tasks,repeats,expected_successes\n",
+         tasks,repeats,expected_successes,policy_errors\n",
     );
     for a in &report.approaches {
         for s in &a.stages {
@@ -483,7 +506,7 @@ pub fn csv(report: &EvalReport) -> String {
             });
             let _ = writeln!(
                 out,
-                "{},{},{},{},{t},{:.3},{:.3},{:.1},{},{p},{},{},{:.3}",
+                "{},{},{},{},{t},{:.3},{:.3},{:.1},{},{p},{},{},{:.3},{}",
                 a.name,
                 s.stage,
                 s.successes,
@@ -494,7 +517,8 @@ pub fn csv(report: &EvalReport) -> String {
                 s.faults,
                 s.tasks,
                 s.repeats,
-                s.expected_successes().mean
+                s.expected_successes().mean,
+                s.policy_errors
             );
         }
     }

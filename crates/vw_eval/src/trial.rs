@@ -3,7 +3,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use vw_env::{Policy, ResetOptions, RockCrawlEnv, Task, Termination, sample_task};
+use vw_env::{Policy, ResetOptions, RockCrawlEnv, Step, Task, Termination, sample_task};
 
 use crate::error::Result;
 use crate::jitter::StartJitter;
@@ -21,8 +21,13 @@ pub struct TrialResult {
     pub task: Task,
     /// Reached the goal.
     pub success: bool,
-    /// How it ended: a termination reason, or `None` for the time limit.
+    /// How it ended: a termination reason, or `None` for the time limit (or a policy
+    /// error).
     pub termination: Option<Termination>,
+    /// The policy could not act (its message and causes): the trial stopped there, a
+    /// failure that is the policy's, not the vehicle's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub policy_error: Option<String>,
     /// Episode time at the end (s): the traversal time when successful.
     pub time_s: f32,
     /// Mean |roll| over the trial's control steps (deg).
@@ -80,55 +85,129 @@ pub fn run_repeat(
     };
     let (mut obs, info) = env.reset(Some(seed), options)?;
     policy.reset();
-    let mut path = vec![(info.position[0], info.position[1])];
-    let (mut roll_sum, mut pitch_sum, mut steps, mut ret) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    let mut rate_sum = 0.0f64;
-    // Distance-weighted sums of |roll| and |pitch|, and the distance.
-    let (mut roll_path, mut pitch_path, mut distance) = (0.0f64, 0.0f64, 0.0f64);
+    let mut sums = Sums::new((info.position[0], info.position[1]));
     loop {
-        let action = policy.act(&obs);
+        let action = match policy.act(&obs) {
+            Ok(a) => a,
+            Err(e) => {
+                let end = TrialEnd {
+                    success: false,
+                    termination: None,
+                    policy_error: Some(e.chain()),
+                    time_s: sums.time_s,
+                };
+                return Ok(sums.finish(index, repeat, seed, info.task, end));
+            }
+        };
         let step = env.step(action)?;
-        steps += 1;
+        sums.add(&step);
+        if step.terminated || step.truncated {
+            let end = TrialEnd {
+                success: step.info.success,
+                termination: step.info.termination,
+                policy_error: None,
+                time_s: step.info.time,
+            };
+            return Ok(sums.finish(index, repeat, seed, info.task, end));
+        }
+        obs = step.obs;
+    }
+}
+
+/// How a trial ended.
+struct TrialEnd {
+    success: bool,
+    termination: Option<Termination>,
+    policy_error: Option<String>,
+    time_s: f32,
+}
+
+/// Running sums over a trial's control steps.
+struct Sums {
+    steps: usize,
+    roll: f64,
+    pitch: f64,
+    rate: f64,
+    ret: f64,
+    /// Distance-weighted sums of |roll| and |pitch| (deg m), and the distance (m).
+    roll_path: f64,
+    pitch_path: f64,
+    distance: f64,
+    time_s: f32,
+    path: Vec<(f32, f32)>,
+}
+
+impl Sums {
+    fn new(start: (f32, f32)) -> Self {
+        Self {
+            steps: 0,
+            roll: 0.0,
+            pitch: 0.0,
+            rate: 0.0,
+            ret: 0.0,
+            roll_path: 0.0,
+            pitch_path: 0.0,
+            distance: 0.0,
+            time_s: 0.0,
+            path: vec![start],
+        }
+    }
+
+    fn add(&mut self, step: &Step) {
+        self.steps += 1;
         let (roll, pitch) = (
             f64::from(step.info.roll.abs().to_degrees()),
             f64::from(step.info.pitch.abs().to_degrees()),
         );
-        roll_sum += roll;
-        pitch_sum += pitch;
-        let (last_x, last_y) = path[path.len() - 1];
+        self.roll += roll;
+        self.pitch += pitch;
+        let (last_x, last_y) = self.path[self.path.len() - 1];
         let ds = f64::from((step.info.position[0] - last_x).hypot(step.info.position[1] - last_y));
-        roll_path += roll * ds;
-        pitch_path += pitch * ds;
-        distance += ds;
+        self.roll_path += roll * ds;
+        self.pitch_path += pitch * ds;
+        self.distance += ds;
         let [roll_rate, pitch_rate] = step.info.tilt_rate;
-        rate_sum += f64::from(roll_rate.hypot(pitch_rate).to_degrees());
-        ret += f64::from(step.reward);
-        path.push((step.info.position[0], step.info.position[1]));
-        if step.terminated || step.truncated {
-            let path_mean = |sum: f64, time_sum: f64| {
-                if distance > 1e-6 {
-                    (sum / distance) as f32
-                } else {
-                    (time_sum / steps as f64) as f32
-                }
-            };
-            return Ok(TrialResult {
-                index,
-                repeat,
-                seed,
-                task: info.task,
-                success: step.info.success,
-                termination: step.info.termination,
-                time_s: step.info.time,
-                mean_abs_roll_deg: (roll_sum / steps as f64) as f32,
-                mean_abs_pitch_deg: (pitch_sum / steps as f64) as f32,
-                path_mean_abs_roll_deg: path_mean(roll_path, roll_sum),
-                path_mean_abs_pitch_deg: path_mean(pitch_path, pitch_sum),
-                mean_tilt_rate_deg_s: (rate_sum / steps as f64) as f32,
-                episode_return: ret as f32,
-                path,
-            });
+        self.rate += f64::from(roll_rate.hypot(pitch_rate).to_degrees());
+        self.ret += f64::from(step.reward);
+        self.time_s = step.info.time;
+        self.path
+            .push((step.info.position[0], step.info.position[1]));
+    }
+
+    /// The trial's record; means over no steps (a policy that failed on its first
+    /// observation) are 0.
+    fn finish(
+        self,
+        index: usize,
+        repeat: usize,
+        seed: u64,
+        task: Task,
+        end: TrialEnd,
+    ) -> TrialResult {
+        let steps = self.steps.max(1) as f64;
+        let path_mean = |sum: f64, time_sum: f64| {
+            if self.distance > 1e-6 {
+                (sum / self.distance) as f32
+            } else {
+                (time_sum / steps) as f32
+            }
+        };
+        TrialResult {
+            index,
+            repeat,
+            seed,
+            task,
+            success: end.success,
+            termination: end.termination,
+            policy_error: end.policy_error,
+            time_s: end.time_s,
+            mean_abs_roll_deg: (self.roll / steps) as f32,
+            mean_abs_pitch_deg: (self.pitch / steps) as f32,
+            path_mean_abs_roll_deg: path_mean(self.roll_path, self.roll),
+            path_mean_abs_pitch_deg: path_mean(self.pitch_path, self.pitch),
+            mean_tilt_rate_deg_s: (self.rate / steps) as f32,
+            episode_return: self.ret as f32,
+            path: self.path,
         }
-        obs = step.obs;
     }
 }

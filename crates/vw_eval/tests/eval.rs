@@ -313,7 +313,7 @@ fn path_means_weight_each_steps_tilt_by_the_distance_it_covered() {
     let mut last = info.position;
     let (mut pitch_weighted, mut pitch_sum, mut distance, mut steps) = (0.0f64, 0.0, 0.0, 0);
     loop {
-        let step = env.step(policy.act(&obs)).unwrap();
+        let step = env.step(policy.act(&obs).unwrap()).unwrap();
         let p = step.info.position;
         let ds = f64::from((p[0] - last[0]).hypot(p[1] - last[1]));
         let pitch = f64::from(step.info.pitch.abs().to_degrees());
@@ -341,4 +341,83 @@ fn path_means_weight_each_steps_tilt_by_the_distance_it_covered() {
         (trial.path_mean_abs_pitch_deg - trial.mean_abs_pitch_deg).abs() > 1e-3,
         "{trial:?}"
     );
+}
+
+/// Drives like the optimistic planner, then fails to act at step `fail_at`.
+struct FailsAt {
+    inner: vw_planners::OptimisticPlanner,
+    steps: usize,
+    fail_at: usize,
+}
+
+impl vw_env::Policy for FailsAt {
+    fn name(&self) -> &str {
+        "fails"
+    }
+
+    fn reset(&mut self) {
+        self.steps = 0;
+    }
+
+    fn act(&mut self, obs: &vw_env::Observation) -> Result<vw_env::Action, vw_env::PolicyError> {
+        self.steps += 1;
+        if self.steps == self.fail_at {
+            let cause = std::io::Error::other("the network's weights are gone");
+            return Err(vw_env::PolicyError::caused_by("fails", cause));
+        }
+        self.inner.act(obs)
+    }
+}
+
+struct FailsAtFactory(usize);
+
+impl PolicyFactory for FailsAtFactory {
+    fn name(&self) -> String {
+        "fails".into()
+    }
+
+    fn make(&self) -> Box<dyn vw_env::Policy> {
+        Box::new(FailsAt {
+            inner: vw_planners::OptimisticPlanner::default(),
+            steps: 0,
+            fail_at: self.0,
+        })
+    }
+}
+
+/// A policy that cannot act ends its trial as a policy error with its message, counted
+/// apart from the vehicle's outcomes and shown in the report; it is never driven on with
+/// a made-up action.
+#[test]
+fn a_policy_error_is_its_own_outcome_with_its_message_in_the_report() {
+    let config = flat_config(2);
+    for fail_at in [1, 5] {
+        let factory = FailsAtFactory(fail_at);
+        let approaches: [&dyn PolicyFactory; 1] = [&factory];
+        let (report, terrains) = evaluate(&config, &approaches, &asset_dir(), &|| {}).unwrap();
+        let s = &report.approaches[0].stages[0];
+        assert_eq!((s.successes, s.policy_errors, s.faults), (0, 2, 0));
+        for t in &s.trial_results {
+            let msg = t.policy_error.as_deref().unwrap();
+            assert!(msg.contains("policy `fails` could not act"), "{msg}");
+            assert_eq!(t.termination, None);
+            // The steps before the failure are recorded; none after it.
+            assert_eq!(
+                t.path.len(),
+                fail_at,
+                "reset position + {} steps",
+                fail_at - 1
+            );
+            assert!(t.mean_abs_pitch_deg.is_finite());
+        }
+        let dir = tempfile::tempdir().unwrap();
+        write_report(&report, &terrains, dir.path()).unwrap();
+        let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+        assert!(
+            md.contains("**Policy errors**: fails stage 1: 2 of 2 trials"),
+            "{md}"
+        );
+        let json = std::fs::read_to_string(dir.path().join("report.json")).unwrap();
+        assert!(json.contains("\"policy_errors\": 2"), "{json}");
+    }
 }

@@ -15,9 +15,9 @@
 //!    helps: steer toward the goal as the optimistic planner would.
 
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Observation, Policy};
+use vw_env::{Action, Observation, Policy, PolicyError};
 
-use crate::steer_toward;
+use crate::{heading_error, steer_toward};
 
 /// Parameters of the naive planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -119,17 +119,37 @@ impl Policy for NaivePlanner {
         "naive"
     }
 
-    fn act(&mut self, obs: &Observation) -> Action {
+    /// Fails on a non-finite heading error, and on a crop that is not square, too small
+    /// to split into the regions, or holds a non-finite height (no region could be
+    /// scored, and driving on without the map would be a different planner).
+    fn act(&mut self, obs: &Observation) -> Result<Action, PolicyError> {
         let cfg = self.config;
-        let target = if obs.heading_error.abs() > cfg.turn_around_deg.to_radians() {
-            obs.heading_error
+        let heading = heading_error(self.name(), obs)?;
+        let target = if heading.abs() > cfg.turn_around_deg.to_radians() {
+            heading
         } else {
+            if let Some(h) = obs.crop.iter().find(|h| !h.is_finite()) {
+                return Err(PolicyError::new(
+                    self.name(),
+                    format!("crop height {h} is not finite"),
+                ));
+            }
             self.score_regions(obs)
                 .into_iter()
                 .min_by(|a, b| a.cost.total_cmp(&b.cost))
-                .map_or(obs.heading_error, |best| best.direction)
+                .map(|best| best.direction)
+                .ok_or_else(|| {
+                    PolicyError::new(
+                        self.name(),
+                        format!(
+                            "a crop of {} cells is not a square of at least {} x {0}: no regions to score",
+                            obs.crop.len(),
+                            2 * cfg.regions.max(1)
+                        ),
+                    )
+                })?
         };
-        [cfg.cruise_speed, steer_toward(target, cfg.steering_gain)]
+        Ok([cfg.cruise_speed, steer_toward(target, cfg.steering_gain)])
     }
 }
 
@@ -172,7 +192,7 @@ mod tests {
     #[test]
     fn on_flat_ground_it_heads_for_the_goal_region() {
         let mut p = NaivePlanner::default();
-        let a = p.act(&obs_with(|_, _| 0.0, 0.0));
+        let a = p.act(&obs_with(|_, _| 0.0, 0.0)).unwrap();
         assert_eq!(a[1], 0.0, "middle region, straight on");
         let scores = p.score_regions(&obs_with(|_, _| 0.0, 0.0));
         assert_eq!(scores.len(), 5);
@@ -193,7 +213,7 @@ mod tests {
             }
         };
         let mut p = NaivePlanner::default();
-        let a = p.act(&obs_with(rock, 0.0));
+        let a = p.act(&obs_with(rock, 0.0)).unwrap();
         assert!(a[1].abs() > 0.3, "must steer away from the rock: {a:?}");
     }
 
@@ -208,13 +228,32 @@ mod tests {
                 0.0
             }
         };
-        let a = NaivePlanner::default().act(&obs_with(rough, 0.0));
+        let a = NaivePlanner::default().act(&obs_with(rough, 0.0)).unwrap();
         assert!(a[1] < 0.0, "{a:?}");
     }
 
     #[test]
     fn a_goal_behind_overrides_the_terrain() {
-        let a = NaivePlanner::default().act(&obs_with(|_, _| 0.0, 3.0));
+        let a = NaivePlanner::default()
+            .act(&obs_with(|_, _| 0.0, 3.0))
+            .unwrap();
         assert_eq!(a[1], 1.0);
+    }
+
+    #[test]
+    fn a_crop_it_cannot_read_is_an_error_not_a_guess() {
+        let mut p = NaivePlanner::default();
+        let mut short = obs_with(|_, _| 0.0, 0.0);
+        short.crop.truncate(N * N - 1);
+        let err = p.act(&short).unwrap_err();
+        assert!(
+            err.to_string().contains("4095 cells is not a square"),
+            "{err}"
+        );
+        let mut nan = obs_with(|_, _| 0.0, 0.0);
+        nan.crop[7] = f32::NAN;
+        let err = p.act(&nan).unwrap_err();
+        assert!(err.to_string().contains("crop height NaN"), "{err}");
+        assert_eq!(err.policy, "naive");
     }
 }

@@ -1,9 +1,9 @@
 //! The optimistic planner: flat-terrain assumption, head for the goal.
 
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Observation, Policy};
+use vw_env::{Action, Observation, Policy, PolicyError};
 
-use crate::steer_toward;
+use crate::{heading_error, steer_toward};
 
 /// Parameters of the optimistic planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -44,11 +44,13 @@ impl Policy for OptimisticPlanner {
         "optimistic"
     }
 
-    fn act(&mut self, obs: &Observation) -> Action {
-        [
+    /// Fails only on a non-finite heading error; the crop is not read.
+    fn act(&mut self, obs: &Observation) -> Result<Action, PolicyError> {
+        let heading = heading_error(self.name(), obs)?;
+        Ok([
             self.config.cruise_speed,
-            steer_toward(obs.heading_error, self.config.steering_gain),
-        ]
+            steer_toward(heading, self.config.steering_gain),
+        ])
     }
 }
 
@@ -66,8 +68,10 @@ mod tests {
             pitch: 0.0,
             crop: vec![],
         };
-        assert_eq!(p.act(&obs(0.0)), [0.3, 0.0]);
-        assert!(p.act(&obs(0.2))[1] > 0.0 && p.act(&obs(-0.2))[1] < 0.0);
-        assert_eq!(p.act(&obs(3.0))[1], 1.0);
+        assert_eq!(p.act(&obs(0.0)).unwrap(), [0.3, 0.0]);
+        assert!(p.act(&obs(0.2)).unwrap()[1] > 0.0 && p.act(&obs(-0.2)).unwrap()[1] < 0.0);
+        assert_eq!(p.act(&obs(3.0)).unwrap()[1], 1.0);
+        let err = p.act(&obs(f32::NAN)).unwrap_err();
+        assert!(err.to_string().contains("heading error NaN"), "{err}");
     }
 }

@@ -7,7 +7,7 @@
 //! driver, and serves as the learned agent's action prior.
 
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Observation, Policy};
+use vw_env::{Action, Observation, Policy, PolicyError};
 
 /// When the vehicle counts as stuck, and how it backs out.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -123,11 +123,12 @@ impl<P: Policy> Policy for Recovering<P> {
         self.phase = RecoveryPhase::Driving;
     }
 
-    fn act(&mut self, obs: &Observation) -> Action {
+    /// Fails when the inner driver does (its error is passed on unchanged).
+    fn act(&mut self, obs: &Observation) -> Result<Action, PolicyError> {
         self.steps += 1;
         let c = self.config;
         // The inner driver sees every observation, so that any memory it has stays current.
-        let driven = self.inner.act(obs);
+        let driven = self.inner.act(obs)?;
         match self.phase {
             RecoveryPhase::Reversing(left) => {
                 self.phase = if left > 1 {
@@ -137,7 +138,7 @@ impl<P: Policy> Policy for Recovering<P> {
                 };
                 // Reversing with the wheels turned to the side opposite the coming turn
                 // swings the nose toward it.
-                return [-c.reverse_speed, -self.turn_side()];
+                return Ok([-c.reverse_speed, -self.turn_side()]);
             }
             RecoveryPhase::Turning(left) => {
                 self.phase = if left > 1 {
@@ -145,7 +146,7 @@ impl<P: Policy> Policy for Recovering<P> {
                 } else {
                     RecoveryPhase::Driving
                 };
-                return [c.turn_speed, self.turn_side()];
+                return Ok([c.turn_speed, self.turn_side()]);
             }
             RecoveryPhase::Driving => {}
         }
@@ -161,11 +162,11 @@ impl<P: Policy> Policy for Recovering<P> {
             let reverse = c.steps(c.reverse_time_s);
             if reverse > 0 {
                 self.phase = RecoveryPhase::Reversing(reverse - 1);
-                return [-c.reverse_speed, -self.turn_side()];
+                return Ok([-c.reverse_speed, -self.turn_side()]);
             }
             self.phase = RecoveryPhase::Turning(c.steps(c.turn_time_s));
         }
-        driven
+        Ok(driven)
     }
 }
 
@@ -189,7 +190,7 @@ mod tests {
         let mut r = Recovering::new(OptimisticPlanner::default(), RecoveryConfig::default());
         assert_eq!(r.name(), "optimistic_recovery");
         for _ in 0..100 {
-            assert_eq!(r.act(&obs(0.5)), [0.3, 0.0]);
+            assert_eq!(r.act(&obs(0.5)).unwrap(), [0.3, 0.0]);
         }
         assert_eq!(r.recoveries(), 0);
     }
@@ -198,7 +199,7 @@ mod tests {
     fn a_start_at_rest_is_not_a_stall() {
         let mut r = Recovering::new(OptimisticPlanner::default(), RecoveryConfig::default());
         for _ in 0..10 {
-            assert_eq!(r.act(&obs(0.0)), [0.3, 0.0]);
+            assert_eq!(r.act(&obs(0.0)).unwrap(), [0.3, 0.0]);
         }
         assert_eq!(r.phase(), RecoveryPhase::Driving);
     }
@@ -208,27 +209,27 @@ mod tests {
         let c = RecoveryConfig::default();
         let mut r = Recovering::new(OptimisticPlanner::default(), c);
         for _ in 0..10 {
-            r.act(&obs(0.5));
+            r.act(&obs(0.5)).unwrap();
         }
         // 10 stopped steps (1 s) pass as a stall being climbed; the 10th starts recovery.
         for _ in 0..9 {
-            assert_eq!(r.act(&obs(0.0)), [0.3, 0.0]);
+            assert_eq!(r.act(&obs(0.0)).unwrap(), [0.3, 0.0]);
         }
-        let first = r.act(&obs(0.0));
+        let first = r.act(&obs(0.0)).unwrap();
         assert_eq!(first, [-0.3, -1.0], "reverse, wheels opposite the turn");
         for _ in 1..10 {
-            assert_eq!(r.act(&obs(-0.2)), [-0.3, -1.0]);
+            assert_eq!(r.act(&obs(-0.2)).unwrap(), [-0.3, -1.0]);
         }
         for _ in 0..8 {
-            assert_eq!(r.act(&obs(0.2)), [0.3, 1.0], "turn left first");
+            assert_eq!(r.act(&obs(0.2)).unwrap(), [0.3, 1.0], "turn left first");
         }
         assert_eq!(r.phase(), RecoveryPhase::Driving);
-        assert_eq!(r.act(&obs(0.2)), [0.3, 0.0]);
+        assert_eq!(r.act(&obs(0.2)).unwrap(), [0.3, 0.0]);
         for _ in 0..9 {
-            r.act(&obs(0.0));
+            r.act(&obs(0.0)).unwrap();
         }
         assert_eq!(
-            r.act(&obs(0.0)),
+            r.act(&obs(0.0)).unwrap(),
             [-0.3, 1.0],
             "the second recovery turns right"
         );

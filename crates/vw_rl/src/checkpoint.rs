@@ -17,81 +17,20 @@ use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use burn::optim::ModuleOptimizer;
-use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
-use vw_learn::fnv1a64;
+use vw_policy::ActorCritic;
+pub use vw_policy::checkpoint::{
+    CONFIG_FILE, FORMAT, FileSum, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE, VERSION,
+};
+use vw_policy::checkpoint::{check_manifest, load_network};
 
 use crate::config::TrainConfig;
 use crate::error::{Result, RlError};
-use crate::network::ActorCritic;
 use crate::trainer::TrainerState;
 
 /// Checkpoint directory name inside a run directory.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
-/// The run config.
-pub const CONFIG_FILE: &str = "config.toml";
-/// Manifest and trainer state.
-pub const MANIFEST_FILE: &str = "manifest.json";
-/// Network weights.
-pub const MODEL_FILE: &str = "model.bpk";
-/// Optimiser state.
-pub const OPTIM_FILE: &str = "optim.bpk";
-/// Format tag of the manifest.
-pub const FORMAT: &str = "vertiwheel-ppo";
-/// Manifest version this build writes. Version 1 (before `ppo.prior_input`) is read
-/// too, with `prior_input` false: its networks never saw the prior's action.
-pub const VERSION: u32 = 2;
-
-/// Size and checksum of one binary file.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct FileSum {
-    /// File name inside the checkpoint directory.
-    pub file: String,
-    /// Bytes.
-    pub bytes: u64,
-    /// FNV-1a 64 of the contents, hex.
-    pub fnv1a64: String,
-}
-
-impl FileSum {
-    fn of(file: &str, bytes: &[u8]) -> Self {
-        Self {
-            file: file.into(),
-            bytes: bytes.len() as u64,
-            fnv1a64: format!("{:016x}", fnv1a64(bytes)),
-        }
-    }
-
-    fn read_checked(&self, dir: &Path) -> Result<Vec<u8>> {
-        if Path::new(&self.file).components().count() != 1 {
-            return Err(RlError::bad_checkpoint(dir, "file names must be plain"));
-        }
-        let path = dir.join(&self.file);
-        let bytes = std::fs::read(&path).map_err(|e| RlError::io("reading", &path, e))?;
-        if bytes.len() as u64 != self.bytes {
-            return Err(RlError::bad_checkpoint(
-                &path,
-                format!(
-                    "{} bytes, the manifest says {} (truncated or replaced)",
-                    bytes.len(),
-                    self.bytes
-                ),
-            ));
-        }
-        let sum = format!("{:016x}", fnv1a64(&bytes));
-        if sum != self.fnv1a64 {
-            return Err(RlError::bad_checkpoint(
-                &path,
-                format!(
-                    "checksum {sum}, the manifest says {}: the file is corrupted",
-                    self.fnv1a64
-                ),
-            ));
-        }
-        Ok(bytes)
-    }
-}
 
 /// What `manifest.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -216,37 +155,13 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
         .map_err(|e| RlError::io("reading", &manifest_path, e))?;
     let manifest: Manifest = serde_json::from_str(&text)
         .map_err(|e| RlError::bad_checkpoint(&manifest_path, e.to_string()))?;
-    if manifest.format != FORMAT {
-        return Err(RlError::bad_checkpoint(
-            &manifest_path,
-            format!("format `{}`, expected `{FORMAT}`", manifest.format),
-        ));
-    }
-    if !(1..=VERSION).contains(&manifest.version) {
-        return Err(RlError::bad_checkpoint(
-            &manifest_path,
-            format!(
-                "version {}, this build reads 1 to {VERSION}",
-                manifest.version
-            ),
-        ));
-    }
-    if !manifest.state.obs_rms.is_finite() {
-        return Err(RlError::bad_checkpoint(
-            &manifest_path,
-            "non-finite observation statistics",
-        ));
-    }
-    if manifest.state.obs_rms.dim() != manifest.obs_dim {
-        return Err(RlError::bad_checkpoint(
-            &manifest_path,
-            format!(
-                "observation statistics over {} values, the network takes {}",
-                manifest.state.obs_rms.dim(),
-                manifest.obs_dim
-            ),
-        ));
-    }
+    check_manifest(
+        &manifest_path,
+        &manifest.format,
+        manifest.version,
+        manifest.obs_dim,
+        &manifest.state.obs_rms,
+    )?;
     let config_path = dir.join(CONFIG_FILE);
     let mut config = TrainConfig::from_file(&config_path)
         .map_err(|e| RlError::bad_checkpoint(&config_path, e.to_string()))?;
@@ -259,24 +174,14 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
 /// Loads a checkpoint directory onto `device` (plain for inference, autodiff to train).
 pub fn load_checkpoint(dir: &Path, device: &Device) -> Result<Checkpoint> {
     let (config, manifest) = read_manifest(dir)?;
-    let bytes = manifest.model.read_checked(dir)?;
-    let model_path = dir.join(&manifest.model.file);
-    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))
-        .map_err(|e| RlError::bad_checkpoint(&model_path, e.to_string()))?;
-    let fresh = ActorCritic::new(
-        manifest.obs_dim,
-        manifest.act_dim,
-        &config.ppo.hidden,
-        config.ppo.init_log_std,
+    let model = load_network(
+        dir,
+        &manifest.model,
+        (manifest.obs_dim, manifest.act_dim),
+        &config.ppo.policy(),
         config.seed,
         device,
-    );
-    let model = fresh.try_load_record(record).map_err(|e| {
-        RlError::bad_checkpoint(
-            &model_path,
-            format!("does not fit the configured network: {e}"),
-        )
-    })?;
+    )?;
     let optim = match &manifest.optim {
         Some(sum) => Some(Bytes::from_bytes_vec(sum.read_checked(dir)?)),
         None => None,

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use vw_env::EnvConfig;
 
 use crate::error::{Result, RlError};
-use crate::prior::ActionPrior;
+use vw_policy::{ActionPrior, PolicyConfig};
 
 /// PPO hyper-parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -149,9 +149,23 @@ impl Default for PpoConfig {
 }
 
 impl PpoConfig {
+    /// The fields that define the trained policy (what `vw_policy` reads back).
+    pub fn policy(&self) -> PolicyConfig {
+        PolicyConfig {
+            hidden: self.hidden.clone(),
+            init_log_std: self.init_log_std,
+            action_scale: self.action_scale,
+            action_prior: self.action_prior,
+            prior_input: self.prior_input,
+            tilt_input: self.tilt_input,
+            norm_obs: self.norm_obs,
+            obs_clip: self.obs_clip,
+        }
+    }
+
     /// Whether the network's input ends with the prior's action (`prior_input` with a prior).
     pub fn feeds_prior(&self) -> bool {
-        self.prior_input && self.action_prior != ActionPrior::None
+        self.policy().feeds_prior()
     }
 
     /// Samples per rollout (`num_envs * num_steps`).
@@ -184,7 +198,6 @@ impl PpoConfig {
         pos("ppo.adam_eps", f64::from(self.adam_eps))?;
         pos("ppo.clip_coef", f64::from(self.clip_coef))?;
         pos("ppo.max_grad_norm", f64::from(self.max_grad_norm))?;
-        pos("ppo.obs_clip", f64::from(self.obs_clip))?;
         pos("ppo.reward_clip", f64::from(self.reward_clip))?;
         unit("ppo.gamma", self.gamma)?;
         unit("ppo.gae_lambda", self.gae_lambda)?;
@@ -210,24 +223,7 @@ impl PpoConfig {
                 "must be in [0, 1)",
             ));
         }
-        if !self.init_log_std.is_finite() {
-            return Err(RlError::config(
-                "ppo.init_log_std",
-                self.init_log_std,
-                "must be finite",
-            ));
-        }
-        if self
-            .action_scale
-            .iter()
-            .any(|&a| !(a.is_finite() && a > 0.0 && a <= 1.0))
-        {
-            return Err(RlError::config(
-                "ppo.action_scale",
-                format!("{:?}", self.action_scale),
-                "each must be in (0, 1]",
-            ));
-        }
+        self.policy().validate()?;
         if let Some(kl) = self.target_kl {
             pos("ppo.target_kl", f64::from(kl))?;
         }
@@ -246,13 +242,6 @@ impl PpoConfig {
                 "ppo.num_minibatches",
                 self.num_minibatches,
                 "leaves fewer than 2 samples per minibatch",
-            ));
-        }
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(RlError::config(
-                "ppo.hidden",
-                format!("{:?}", self.hidden),
-                "needs at least one layer, every width > 0",
             ));
         }
         Ok(())

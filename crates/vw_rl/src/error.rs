@@ -13,7 +13,13 @@ pub enum RlError {
     Terrain(#[from] vw_terrain::TerrainError),
     /// The encoder failed to load or run.
     #[error(transparent)]
-    Learn(#[from] vw_learn::LearnError),
+    Swae(#[from] vw_swae::SwaeError),
+    /// The policy (features, prior, network, its files) failed.
+    #[error(transparent)]
+    Agent(#[from] vw_policy::AgentError),
+    /// The action prior's controller could not act.
+    #[error(transparent)]
+    Prior(#[from] vw_env::PolicyError),
     /// A config value is out of range.
     #[error("invalid config `{field}` = {value}: {reason}")]
     Config {

@@ -4,45 +4,40 @@
 //!
 //! Read it top to bottom like cleanrl's `ppo_continuous_action.py`:
 //! - [`config`]: every hyper-parameter, with its default and why;
-//! - [`features`]: observation -> feature row;
-//! - [`network`]: the actor-critic;
+//! - `vw_policy::features`: observation -> feature row;
+//! - `vw_policy::network`: the actor-critic;
 //! - [`loss`]: Gaussian log-probability and the clipped objective;
 //! - [`gae`]: advantages with time-limit bootstrapping;
-//! - [`normalize`]: running observation and reward statistics;
-//! - [`prior`]: the optional fixed controller the actor's output is added to;
+//! - [`normalize`]: reward scaling (observation statistics: `vw_policy::normalizer`);
+//! - `vw_policy::prior`: the optional fixed controller the actor's output is added to;
 //! - [`noise`]: optional temporally correlated exploration noise;
 //! - [`curriculum`]: stage / weight selection;
 //! - [`warm_start`]: optional behaviour cloning of the optimistic planner;
 //! - [`trainer`]: the loop;
 //! - [`checkpoint`]: atomic save, checked load, resume;
-//! - [`agent`]: the trained policy for evaluation and deployment.
+//!
+//! The trained policy for evaluation and deployment is `vw_policy::Agent`, which loads
+//! the checkpoints written here without this crate.
 
-pub mod agent;
 pub mod checkpoint;
 pub mod config;
 pub mod curriculum;
 pub mod envs;
 mod error;
-pub mod features;
 pub mod gae;
 pub mod loss;
-pub mod network;
 pub mod noise;
 pub mod normalize;
-pub mod prior;
 pub mod record;
-mod tensors;
 pub mod trainer;
 pub mod warm_start;
 
-pub use agent::{Agent, LearnedPolicy, LearnedPolicyFactory, bundled_policy_dir};
 pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
 pub use config::{
     CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig,
 };
 pub use curriculum::CurriculumState;
 pub use error::{Result, RlError};
-pub use prior::{ActionPrior, PriorBank};
 pub use record::IterationRecord;
 pub use trainer::{
     BEST_DIR, Trainer, TrainerState, VALIDATED_DIR, Validation, best_per_stage, validated_dir,

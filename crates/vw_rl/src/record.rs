@@ -17,12 +17,16 @@ pub struct IterationRecord {
     pub episodes: usize,
     /// Of those: reached the goal.
     pub goals: usize,
-    /// Of those: rolled over (or ended by a physics fault).
+    /// Of those: rolled over.
     pub rollovers: usize,
     /// Of those: left the map.
     pub off_map: usize,
     /// Of those: hit the time limit.
     pub timeouts: usize,
+    /// Of those: cut short by a physics fault (bootstrapped as truncated, from the last
+    /// valid observation). Records saved before the field read 0.
+    #[serde(default)]
+    pub faults: usize,
     /// `charts/episodic_return`: mean raw return of those episodes.
     pub episodic_return: Option<f32>,
     /// `charts/episodic_length`: their mean length (control steps).
@@ -72,7 +76,7 @@ fn opt(v: Option<f32>) -> String {
 
 impl IterationRecord {
     /// CSV header matching [`csv_line`](Self::csv_line).
-    pub const CSV_HEADER: &'static str = "iteration,global_step,stage,w,episodes,goals,rollovers,off_map,timeouts,\
+    pub const CSV_HEADER: &'static str = "iteration,global_step,stage,w,episodes,goals,rollovers,off_map,timeouts,faults,\
 charts/episodic_return,charts/episodic_length,success_rate_window,success_rate_iteration,\
 charts/learning_rate,losses/policy_loss,losses/value_loss,losses/entropy,losses/approx_kl,\
 losses/old_approx_kl,losses/clipfrac,grad_norm,losses/explained_variance,action_std,\
@@ -81,7 +85,7 @@ charts/SPS,rollout_s,update_s,wall_s";
     /// One CSV line (no newline).
     pub fn csv_line(&self) -> String {
         format!(
-            "{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
+            "{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
             self.iteration,
             self.global_step,
             self.stage,
@@ -91,6 +95,7 @@ charts/SPS,rollout_s,update_s,wall_s";
             self.rollovers,
             self.off_map,
             self.timeouts,
+            self.faults,
             opt(self.episodic_return),
             opt(self.episode_length),
             opt(self.success_rate_window),

@@ -14,22 +14,20 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use vw_env::{Action, Observation, Termination};
-use vw_learn::FrozenEncoder;
+use vw_policy::tensors::{tensor2, to_vec};
+use vw_policy::{ACT_DIM, ActorCritic, FeatureExtractor, PriorBank, RunningMeanStd, to_env_action};
+use vw_swae::FrozenEncoder;
 
 use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
 use crate::config::TrainConfig;
 use crate::curriculum::{CurriculumState, weight_key};
 use crate::envs::{TrainingEnvs, mix_seed};
 use crate::error::{Result, RlError};
-use crate::features::FeatureExtractor;
 use crate::gae::{GaeInput, compute_gae};
 use crate::loss::HALF_LN_2PI;
-use crate::network::ActorCritic;
 use crate::noise::ar1_step;
-use crate::normalize::{RewardScaler, RunningMeanStd};
-use crate::prior::PriorBank;
+use crate::normalize::RewardScaler;
 use crate::record::IterationRecord;
-use crate::tensors::{tensor2, to_vec};
 use crate::warm_start::WarmStartSummary;
 
 mod update;
@@ -41,16 +39,6 @@ pub use validation::{BEST_DIR, VALIDATED_DIR, Validation, validated_dir};
 pub const NOISE_STREAM: u64 = 40;
 /// ChaCha8 stream of the minibatch order.
 pub const SHUFFLE_STREAM: u64 = 41;
-/// Action dimensions (speed, steering).
-pub const ACT_DIM: usize = 2;
-
-/// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
-pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> Action {
-    [
-        a[0].clamp(-1.0, 1.0) * scale[0],
-        a[1].clamp(-1.0, 1.0) * scale[1],
-    ]
-}
 
 /// Everything besides weights and optimiser that a resumed run needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -102,13 +90,7 @@ struct Rollout {
 
 /// Loads the run's frozen encoder and its weights' checksum.
 pub fn load_encoder(config: &TrainConfig, assets: &Path) -> Result<(Arc<FrozenEncoder>, String)> {
-    let dir = config
-        .encoder
-        .clone()
-        .unwrap_or_else(|| vw_learn::bundled_encoder_dir(assets));
-    let (_, manifest) = vw_learn::checkpoint::read_manifest(&dir)?;
-    let encoder = FrozenEncoder::load(&dir)?;
-    Ok((Arc::new(encoder), manifest.weights_fnv1a64))
+    Ok(vw_policy::load_encoder(config.encoder.as_deref(), assets)?)
 }
 
 /// Called after each iteration (and its checkpoint) with the state, whose `log` ends with
@@ -155,7 +137,7 @@ impl Trainer {
     pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
         config.validate()?;
         let (encoder, encoder_sum) = load_encoder(&config, assets)?;
-        let features = FeatureExtractor::for_config(encoder, &config.ppo);
+        let features = FeatureExtractor::for_config(encoder, &config.ppo.policy());
         let device = Device::default().autodiff();
         let p = &config.ppo;
         let model = ActorCritic::new(
@@ -231,7 +213,7 @@ impl Trainer {
                 ),
             ));
         }
-        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo);
+        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo.policy());
         let mut optim = AdamConfig::new()
             .with_epsilon(ck.config.ppo.adam_eps)
             .init();
@@ -306,7 +288,7 @@ impl Trainer {
         let salt = (self.state.iteration as u64) << 16 | self.state.curriculum.changes() as u64;
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.priors.reset_all();
-        let prior = self.priors.means(&obs);
+        let prior = self.priors.means(&obs)?;
         self.next_x = self.observe(&obs, &prior, true)?;
         self.next_prior = prior;
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
@@ -440,7 +422,7 @@ impl Trainer {
         let mut finished_returns = Vec::new();
         let mut finished_lengths = Vec::new();
         let mut finished_successes = 0usize;
-        let mut ends = [0usize; 4];
+        let mut ends = [0usize; 5];
         for _ in 0..steps {
             let x = tensor2(self.next_x.clone(), n, d, &plain);
             let prior = tensor2(self.next_prior.clone(), n, ACT_DIM, &plain);
@@ -507,8 +489,8 @@ impl Trainer {
                         Some(Termination::Goal) => 0,
                         Some(Termination::RolledOver) => 1,
                         Some(Termination::OffMap) => 2,
-                        _ if step.truncated[i] => 3,
-                        _ => 1,
+                        Some(Termination::Fault(_)) => 4,
+                        None => 3,
                     };
                     ends[end] += 1;
                     self.noise_state[i] = None;
@@ -525,18 +507,23 @@ impl Trainer {
                     .iter()
                     .filter_map(|&i| step.final_obs[i].clone())
                     .collect();
-                if finals.len() == trunc.len() {
-                    // The ending episode's prior steps once more (its slot is reset below).
-                    let fp = if self.features.prior_input() {
-                        self.priors.means_at(&trunc, &finals)
-                    } else {
-                        Vec::new()
-                    };
-                    let fx = self.observe(&finals, &fp, false)?;
-                    let fv = to_vec(net.value(tensor2(fx, finals.len(), d, &plain)))?;
-                    for (&i, v) in trunc.iter().zip(fv) {
-                        final_values[i] = v;
-                    }
+                if finals.len() != trunc.len() {
+                    return Err(RlError::Training(format!(
+                        "{} truncated episodes but {} final observations to bootstrap from",
+                        trunc.len(),
+                        finals.len()
+                    )));
+                }
+                // The ending episode's prior steps once more (its slot is reset below).
+                let fp = if self.features.prior_input() {
+                    self.priors.means_at(&trunc, &finals)?
+                } else {
+                    Vec::new()
+                };
+                let fx = self.observe(&finals, &fp, false)?;
+                let fv = to_vec(net.value(tensor2(fx, finals.len(), d, &plain)))?;
+                for (&i, v) in trunc.iter().zip(fv) {
+                    final_values[i] = v;
                 }
             }
             if p.norm_reward {
@@ -554,7 +541,7 @@ impl Trainer {
                     self.priors.reset(i);
                 }
             }
-            let prior = self.priors.means(&step.obs);
+            let prior = self.priors.means(&step.obs)?;
             self.next_x = self.observe(&step.obs, &prior, true)?;
             self.next_prior = prior;
         }
@@ -603,6 +590,7 @@ impl Trainer {
             rollovers: ends[1],
             off_map: ends[2],
             timeouts: ends[3],
+            faults: ends[4],
             episodic_return: mean(&finished_returns),
             episode_length: mean(&finished_lengths),
             success_rate_window: success_rate,

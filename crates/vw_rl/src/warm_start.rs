@@ -9,12 +9,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 use vw_env::Action;
+use vw_policy::tensors::{tensor1, tensor2};
+use vw_policy::{ACT_DIM, ActionPrior, PriorBank};
 
 use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
-use crate::prior::{ActionPrior, PriorBank};
-use crate::tensors::{tensor1, tensor2};
-use crate::trainer::{ACT_DIM, Trainer};
+use crate::trainer::Trainer;
 
 /// ChaCha8 stream of the warm start's action noise and minibatch order.
 pub const WARM_START_STREAM: u64 = 42;
@@ -86,8 +86,8 @@ impl Trainer {
         let mut dones: Vec<bool> = Vec::with_capacity(ws.samples);
         while ys.len() < ws.samples * ACT_DIM {
             let (prior, labels) = match separate_teacher.as_mut() {
-                Some(teacher) => (self.priors.means(&obs), teacher.means(&obs)),
-                None => self.priors.means_and_actions(&obs),
+                Some(teacher) => (self.priors.means(&obs)?, teacher.means(&obs)?),
+                None => self.priors.means_and_actions(&obs)?,
             };
             let x = self.observe(&obs, &prior, true)?;
             let mut executed: Vec<Action> = Vec::with_capacity(n);

@@ -7,10 +7,11 @@
 use std::path::{Path, PathBuf};
 
 use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
+use vw_policy::{Agent, AgentError};
 use vw_rl::checkpoint::{MANIFEST_FILE, MODEL_FILE};
 use vw_rl::{
-    Agent, PpoConfig, RlError, TrainConfig, Trainer, ValidationConfig, WarmStartConfig,
-    find_checkpoint, load_checkpoint,
+    PpoConfig, RlError, TrainConfig, Trainer, ValidationConfig, WarmStartConfig, find_checkpoint,
+    load_checkpoint,
 };
 
 fn assets() -> PathBuf {
@@ -85,7 +86,7 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert_eq!(ck.config, config);
     assert_eq!(ck.manifest.version, vw_rl::checkpoint::VERSION);
     // Latent, heading error, speed, then the prior's speed and steering.
-    let latent = vw_learn::FrozenEncoder::load_bundled(&assets())
+    let latent = vw_swae::FrozenEncoder::load_bundled(&assets())
         .unwrap()
         .latent();
     assert_eq!(ck.manifest.obs_dim, latent + 4);
@@ -109,7 +110,7 @@ fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
     let ck_dir = find_checkpoint(dir.path()).unwrap();
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
     assert!(ck.config.ppo.tilt_input);
-    let latent = vw_learn::FrozenEncoder::load_bundled(&assets())
+    let latent = vw_swae::FrozenEncoder::load_bundled(&assets())
         .unwrap()
         .latent();
     // Latent, heading error, speed, the prior's action, then roll and pitch.
@@ -119,8 +120,11 @@ fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
     assert_eq!(a[0], a[1]);
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
     // The bundled policy predates the field and reads it as false.
-    let bundled =
-        load_checkpoint(&vw_rl::bundled_policy_dir(&assets()), &Default::default()).unwrap();
+    let bundled = load_checkpoint(
+        &vw_policy::bundled_policy_dir(&assets()),
+        &Default::default(),
+    )
+    .unwrap();
     assert!(!bundled.config.ppo.tilt_input);
 }
 
@@ -129,7 +133,7 @@ fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
 fn params(dir: &Path) -> (Vec<f32>, Vec<f64>) {
     let ck = load_checkpoint(&dir.join("checkpoint"), &Default::default()).unwrap();
     (
-        vw_learn::model::flat_parameters(&ck.model).unwrap(),
+        vw_swae::model::flat_parameters(&ck.model).unwrap(),
         ck.manifest.state.obs_rms.mean.clone(),
     )
 }
@@ -196,7 +200,10 @@ fn corrupted_or_missing_checkpoints_give_clear_errors() {
     bytes[mid] ^= 0x5a;
     std::fs::write(&model, &bytes).unwrap();
     let err = load_checkpoint(&ck, &Default::default()).unwrap_err();
-    assert!(matches!(err, RlError::BadCheckpoint { .. }), "{err}");
+    assert!(
+        matches!(err, RlError::Agent(AgentError::BadCheckpoint { .. })),
+        "{err}"
+    );
     assert!(err.to_string().contains("corrupted"), "{err}");
 
     // Truncate it.
@@ -207,7 +214,7 @@ fn corrupted_or_missing_checkpoints_give_clear_errors() {
     // Garbage manifest.
     std::fs::write(ck.join(MANIFEST_FILE), "{ not json").unwrap();
     let err = Agent::load(&ck, &assets()).unwrap_err();
-    assert!(matches!(err, RlError::BadCheckpoint { .. }), "{err}");
+    assert!(matches!(err, AgentError::BadCheckpoint { .. }), "{err}");
 
     // Nothing to resume.
     let empty = tempfile::tempdir().unwrap();
@@ -320,7 +327,7 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
     let dir = tempfile::tempdir().unwrap();
     let mut config = tiny(5);
     config.warm_start.samples = 0;
-    config.ppo.action_prior = vw_rl::ActionPrior::Optimistic;
+    config.ppo.action_prior = vw_policy::ActionPrior::Optimistic;
     let t = Trainer::new(config, &assets(), dir.path()).unwrap();
     t.save().unwrap();
     let agent = Agent::load(&find_checkpoint(dir.path()).unwrap(), &assets()).unwrap();
@@ -332,7 +339,7 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
         let a = agent
             .act_batch(std::slice::from_ref(&obs), &mut priors)
             .unwrap()[0];
-        let b = planner.act(&obs);
+        let b = planner.act(&obs).unwrap();
         // The actor's output layer starts at gain 0.01: a residual of about 1 % of the range.
         assert!(
             (a[0] - b[0]).abs() < 0.02 && (a[1] - b[1]).abs() < 0.05,
@@ -398,7 +405,7 @@ fn version_1_checkpoints_load_without_the_prior_input() {
 /// The policy in `assets/policy` loads against the bundled encoder and drives.
 #[test]
 fn bundled_policy_loads_and_drives() {
-    let dir = vw_rl::bundled_policy_dir(&assets());
+    let dir = vw_policy::bundled_policy_dir(&assets());
     let agent = Agent::load(&dir, &assets()).unwrap();
     let a = twin_actions(&agent, 2, 5);
     assert_eq!(a[0], a[1]);

@@ -7,12 +7,14 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use super::{ACT_DIM, Rollout, SHUFFLE_STREAM, Trainer};
+use vw_policy::ACT_DIM;
+use vw_policy::ActorCritic;
+use vw_policy::tensors::{scalar, tensor1, tensor2};
+
+use super::{Rollout, SHUFFLE_STREAM, Trainer};
 use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
 use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss};
-use crate::network::ActorCritic;
-use crate::tensors::{scalar, tensor1, tensor2};
 
 /// Per-minibatch diagnostics summed over one update (`n` minibatches, `samples` rows);
 /// the iteration's record divides them by `n`.

@@ -69,16 +69,24 @@ impl Trainer {
             ..vw_eval::EvalConfig::default()
         };
         let net = self.model()?.valid();
-        let agent = crate::agent::Agent::from_parts(
+        let agent = vw_policy::Agent::from_parts(
             self.features.clone(),
             net.clone(),
             self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
-            &self.config.ppo,
+            &self.config.ppo.policy(),
         );
-        let factory = crate::agent::LearnedPolicyFactory(Arc::new(agent));
+        let factory = vw_eval::LearnedPolicyFactory::new(Arc::new(agent), "rl");
         let (report, _) = vw_eval::evaluate(&eval, &[&factory], &self.assets, &|| {})
             .map_err(|e| RlError::Training(format!("validation: {e}")))?;
         let stages = &report.approaches[0].stages;
+        // A policy that cannot act is a bug to stop on, not a validation score.
+        if let Some(msg) = stages
+            .iter()
+            .flat_map(|s| &s.trial_results)
+            .find_map(|t| t.policy_error.as_deref())
+        {
+            return Err(RlError::Training(format!("validation: {msg}")));
+        }
         let n: usize = stages.iter().map(|s| s.trials).sum();
         let validation = Validation {
             iteration: self.state.iteration,

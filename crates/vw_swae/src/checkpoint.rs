@@ -7,7 +7,7 @@
 //!   training summary;
 //! - `weights.bpk`: encoder + decoder parameters in burn's burnpack format.
 //!
-//! Loading checks everything it can and fails with [`LearnError::BadCheckpoint`] (never a
+//! Loading checks everything it can and fails with [`SwaeError::BadCheckpoint`] (never a
 //! panic) on a missing, truncated, corrupted or mismatched file.
 
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SwaeConfig;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 use crate::eval::LatentNorm;
 use crate::model::Swae;
 use crate::{fnv1a64, write_atomic};
@@ -50,8 +50,10 @@ pub struct TrainingSummary {
     pub heldout_rmse_m: Option<f32>,
     /// Wall time of training (s).
     pub wall_s: f64,
-    /// Crate version that trained it.
-    pub vw_learn_version: String,
+    /// Crate version that trained it (`vw_learn_version` in manifests written before the
+    /// crate was named `vw_swae`).
+    #[serde(alias = "vw_learn_version")]
+    pub vw_swae_version: String,
     /// Fingerprint of the terrains the training crops came from (hex; see
     /// [`crate::dataset::fingerprint`]).
     pub terrain_fingerprint: String,
@@ -111,16 +113,15 @@ pub fn save_checkpoint(
     let dir = dir.as_ref();
     config.validate()?;
     norm.validate(config.model.latent)?;
-    std::fs::create_dir_all(dir).map_err(|e| LearnError::io("creating", dir, e))?;
-    let bytes =
-        model
-            .clone()
-            .into_record()
-            .into_bytes()
-            .map_err(|e| LearnError::BadCheckpoint {
-                path: dir.to_path_buf(),
-                reason: format!("cannot serialise weights: {e}"),
-            })?;
+    std::fs::create_dir_all(dir).map_err(|e| SwaeError::io("creating", dir, e))?;
+    let bytes = model
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| SwaeError::BadCheckpoint {
+            path: dir.to_path_buf(),
+            reason: format!("cannot serialise weights: {e}"),
+        })?;
     let bytes: &[u8] = &bytes;
     let manifest = Manifest {
         format: FORMAT.into(),
@@ -134,7 +135,7 @@ pub fn save_checkpoint(
         training,
     };
     let manifest_text =
-        toml::to_string_pretty(&manifest).map_err(|source| LearnError::Serialize {
+        toml::to_string_pretty(&manifest).map_err(|source| SwaeError::Serialize {
             what: "checkpoint manifest".into(),
             source,
         })?;
@@ -144,15 +145,15 @@ pub fn save_checkpoint(
     Ok(())
 }
 
-fn bad(path: &Path, reason: impl Into<String>) -> LearnError {
-    LearnError::BadCheckpoint {
+fn bad(path: &Path, reason: impl Into<String>) -> SwaeError {
+    SwaeError::BadCheckpoint {
         path: path.to_path_buf(),
         reason: reason.into(),
     }
 }
 
 fn read(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| LearnError::io("reading", path, e))
+    std::fs::read(path).map_err(|e| SwaeError::io("reading", path, e))
 }
 
 /// Reads and checks the config and manifest of a checkpoint directory (no weights).

@@ -13,7 +13,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::ModelConfig;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 
 /// ChaCha8 stream of the weight initialisation.
 pub const INIT_STREAM: u64 = 10;
@@ -126,7 +126,7 @@ impl Swae {
         let last = *config
             .channels
             .last()
-            .ok_or_else(|| LearnError::invalid("model.channels", "[]", "must not be empty"))?;
+            .ok_or_else(|| SwaeError::invalid("model.channels", "[]", "must not be empty"))?;
         let flat = last * side * side;
 
         let mut convs = Vec::new();
@@ -186,7 +186,7 @@ pub fn flat_parameters<M: Module>(module: &M) -> Result<Vec<f32>> {
     };
     module.visit(&mut c);
     match c.error {
-        Some(e) => Err(LearnError::Tensor(e)),
+        Some(e) => Err(SwaeError::Tensor(e)),
         None => Ok(c.values),
     }
 }

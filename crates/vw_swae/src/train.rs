@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SwaeConfig;
 use crate::dataset::CropDataset;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 use crate::eval::{LatentNorm, latent_norm, reconstruction_rmse};
 use crate::model::Swae;
 use crate::swd::{matrix, prior_samples, random_projections, sliced_wasserstein};
@@ -133,7 +133,7 @@ impl Trainer {
     pub fn new(config: &SwaeConfig, size: usize, device: &Device) -> Result<Self> {
         config.validate()?;
         if size != config.dataset.crop.size {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "crops of side {size}, but the config's crop size is {}",
                 config.dataset.crop.size
             )));
@@ -157,14 +157,14 @@ impl Trainer {
     pub fn model(&self) -> Result<&Swae> {
         self.model
             .as_ref()
-            .ok_or_else(|| LearnError::Training("the model was lost in a failed step".into()))
+            .ok_or_else(|| SwaeError::Training("the model was lost in a failed step".into()))
     }
 
     /// One Adam step on `batch` crops (metres, `n * size * size` values) at learning rate `lr`.
     pub fn step(&mut self, crops: &[f32], n: usize, lr: f64) -> Result<StepLosses> {
         let len = self.size * self.size;
         if n < 2 || crops.len() != n * len {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "a step needs >= 2 crops of {len} values, got {} values for {n}",
                 crops.len()
             )));
@@ -203,14 +203,14 @@ impl Trainer {
             swd: scalar(&swd)?,
         };
         if !losses.loss.is_finite() {
-            return Err(LearnError::Training(format!(
+            return Err(SwaeError::Training(format!(
                 "non-finite loss {losses:?}; lower train.learning_rate"
             )));
         }
         let model = self
             .model
             .take()
-            .ok_or_else(|| LearnError::Training("the model was lost in a failed step".into()))?;
+            .ok_or_else(|| SwaeError::Training("the model was lost in a failed step".into()))?;
         let grads = GradientsParams::from_grads(loss.backward(), &model);
         self.model = Some(self.optim.step(lr, model, grads));
         Ok(losses)
@@ -225,7 +225,7 @@ impl Trainer {
 fn scalar(t: &Tensor<1>) -> Result<f32> {
     t.clone()
         .try_into_scalar::<f32>()
-        .map_err(|e| LearnError::Tensor(format!("{e:?}")))
+        .map_err(|e| SwaeError::Tensor(format!("{e:?}")))
 }
 
 /// Cosine decay from `lr0` to `lr0 * final_fraction` over `total` steps.
@@ -253,7 +253,7 @@ pub fn train(
     let tc = &config.train;
     let bs = tc.batch_size.min(train.len());
     if bs < 2 {
-        return Err(LearnError::InvalidInput(format!(
+        return Err(SwaeError::InvalidInput(format!(
             "{} training crops; need at least 2",
             train.len()
         )));
@@ -261,7 +261,7 @@ pub fn train(
     if let Some(h) = heldout
         && h.size() != size
     {
-        return Err(LearnError::InvalidInput(format!(
+        return Err(SwaeError::InvalidInput(format!(
             "held-out crops are {0} x {0}, training crops {size} x {size}",
             h.size()
         )));

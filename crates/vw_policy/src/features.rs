@@ -5,11 +5,10 @@
 use std::sync::Arc;
 
 use vw_env::Observation;
-use vw_learn::FrozenEncoder;
+use vw_swae::FrozenEncoder;
 
-use crate::config::PpoConfig;
-use crate::error::{Result, RlError};
-use crate::trainer::ACT_DIM;
+use crate::config::{ACT_DIM, PolicyConfig};
+use crate::error::{AgentError, Result};
 
 /// Turns observations into feature rows, encoding all crops in one batch.
 #[derive(Debug, Clone)]
@@ -21,7 +20,8 @@ pub struct FeatureExtractor {
 
 impl FeatureExtractor {
     /// Features from `encoder`'s latents, followed by the prior's action when
-    /// `prior_input` (see `PpoConfig::feeds_prior`), then roll and pitch when `tilt_input`.
+    /// `prior_input` (see [`PolicyConfig::feeds_prior`]), then roll and pitch when
+    /// `tilt_input`.
     pub fn new(encoder: Arc<FrozenEncoder>, prior_input: bool, tilt_input: bool) -> Self {
         Self {
             encoder,
@@ -30,10 +30,10 @@ impl FeatureExtractor {
         }
     }
 
-    /// The rows a run's `ppo` config asks for: the prior's action when it feeds one, the
+    /// The rows a policy's config asks for: the prior's action when it feeds one, the
     /// tilt with `tilt_input`.
-    pub fn for_config(encoder: Arc<FrozenEncoder>, ppo: &PpoConfig) -> Self {
-        Self::new(encoder, ppo.feeds_prior(), ppo.tilt_input)
+    pub fn for_config(encoder: Arc<FrozenEncoder>, config: &PolicyConfig) -> Self {
+        Self::new(encoder, config.feeds_prior(), config.tilt_input)
     }
 
     /// The encoder.
@@ -65,7 +65,7 @@ impl FeatureExtractor {
         let n = obs.len();
         let len = self.encoder.crop_len();
         if self.prior_input && prior.len() != n * ACT_DIM {
-            return Err(RlError::InvalidInput(format!(
+            return Err(AgentError::InvalidInput(format!(
                 "{} prior values for {n} observations, need {}",
                 prior.len(),
                 n * ACT_DIM
@@ -74,7 +74,7 @@ impl FeatureExtractor {
         let mut crops = Vec::with_capacity(n * len);
         for o in obs {
             if o.crop.len() != len {
-                return Err(RlError::InvalidInput(format!(
+                return Err(AgentError::InvalidInput(format!(
                     "a crop of {} values, the encoder takes {len}",
                     o.crop.len()
                 )));
@@ -83,7 +83,7 @@ impl FeatureExtractor {
                 .iter()
                 .all(|v| v.is_finite())
             {
-                return Err(RlError::InvalidInput(format!(
+                return Err(AgentError::InvalidInput(format!(
                     "non-finite observation: heading error {}, speed {}, roll {}, pitch {}",
                     o.heading_error, o.speed, o.roll, o.pitch
                 )));

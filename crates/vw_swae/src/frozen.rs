@@ -6,7 +6,7 @@ use burn::tensor::Device;
 
 use crate::checkpoint::load_checkpoint;
 use crate::config::ModelConfig;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 use crate::eval::{LatentNorm, crops_tensor, read_vec};
 use crate::model::Encoder;
 
@@ -64,7 +64,7 @@ impl FrozenEncoder {
         model.validate(size)?;
         norm.validate(model.latent)?;
         if encoder.latent() != model.latent {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "encoder outputs {} values, config latent is {}",
                 encoder.latent(),
                 model.latent
@@ -115,19 +115,19 @@ impl FrozenEncoder {
         let len = self.crop_len();
         let d = self.latent();
         if batch == 0 || crops.len() != batch * len {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "encode_batch: {} values for {batch} crops of {len}",
                 crops.len()
             )));
         }
         if out.len() != batch * d {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "encode_batch: output holds {} values, need {batch} x {d}",
                 out.len()
             )));
         }
         if crops.iter().any(|h| !h.is_finite()) {
-            return Err(LearnError::InvalidInput(
+            return Err(SwaeError::InvalidInput(
                 "encode_batch: non-finite crop height".into(),
             ));
         }
@@ -140,7 +140,7 @@ impl FrozenEncoder {
         );
         let z = read_vec(self.encoder.forward(x))?;
         if z.len() != out.len() {
-            return Err(LearnError::Tensor(format!(
+            return Err(SwaeError::Tensor(format!(
                 "encoder returned {} values, expected {}",
                 z.len(),
                 out.len()

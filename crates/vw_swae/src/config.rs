@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use vw_terrain::{CropConfig, OffMap};
 
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 
 /// The whole SWAE pretraining configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,7 +160,7 @@ fn finite_pos(field: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(LearnError::invalid(field, v, "must be finite and > 0"))
+        Err(SwaeError::invalid(field, v, "must be finite and > 0"))
     }
 }
 
@@ -168,14 +168,14 @@ fn finite_nonneg(field: &str, v: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(LearnError::invalid(field, v, "must be finite and >= 0"))
+        Err(SwaeError::invalid(field, v, "must be finite and >= 0"))
     }
 }
 
 impl SwaeConfig {
     /// Parses TOML text (unknown fields are an error) and validates it.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        let config: Self = toml::from_str(text).map_err(|e| LearnError::ConfigParse {
+        let config: Self = toml::from_str(text).map_err(|e| SwaeError::ConfigParse {
             origin: origin.to_string(),
             source: Box::new(e),
         })?;
@@ -186,13 +186,13 @@ impl SwaeConfig {
     /// Reads and validates a TOML file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| LearnError::io("reading", path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| SwaeError::io("reading", path, e))?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
     /// Serialises to TOML.
     pub fn to_toml(&self) -> Result<String> {
-        toml::to_string_pretty(self).map_err(|source| LearnError::Serialize {
+        toml::to_string_pretty(self).map_err(|source| SwaeError::Serialize {
             what: "SWAE config".into(),
             source,
         })
@@ -210,10 +210,10 @@ impl DatasetConfig {
     /// Checks the data set settings.
     pub fn validate(&self) -> Result<()> {
         if self.train_crops == 0 {
-            return Err(LearnError::invalid("dataset.train_crops", 0, "must be > 0"));
+            return Err(SwaeError::invalid("dataset.train_crops", 0, "must be > 0"));
         }
         if self.stages.is_empty() && !self.include_scans {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "dataset.stages",
                 "[]",
                 "need at least one stage or include_scans = true",
@@ -221,19 +221,19 @@ impl DatasetConfig {
         }
         for &s in &self.stages {
             if !(1..=4).contains(&s) {
-                return Err(LearnError::invalid("dataset.stages", s, "stages are 1..=4"));
+                return Err(SwaeError::invalid("dataset.stages", s, "stages are 1..=4"));
             }
         }
         let f = self.scan_fraction;
         if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "dataset.scan_fraction",
                 f,
                 "must be in [0, 1]",
             ));
         }
         if self.stages.is_empty() && self.include_scans && f < 1.0 {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "dataset.scan_fraction",
                 f,
                 "must be 1 when no stages are listed",
@@ -242,7 +242,7 @@ impl DatasetConfig {
         finite_nonneg("dataset.edge_margin", f64::from(self.edge_margin))?;
         let c = &self.crop;
         if c.size < 2 || c.size > 1024 {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "dataset.crop.size",
                 c.size,
                 "must be in 2..=1024",
@@ -252,7 +252,7 @@ impl DatasetConfig {
         if let OffMap::Height(h) = c.off_map
             && !h.is_finite()
         {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "dataset.crop.off_map",
                 h,
                 "must be finite",
@@ -266,21 +266,21 @@ impl ModelConfig {
     /// Checks the model settings against the crop side `size`.
     pub fn validate(&self, size: usize) -> Result<()> {
         if self.latent == 0 || self.latent > 4096 {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "model.latent",
                 self.latent,
                 "must be in 1..=4096",
             ));
         }
         if self.channels.is_empty() || self.channels.len() > 8 {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "model.channels",
                 format!("{:?}", self.channels),
                 "need 1..=8 convolution layers",
             ));
         }
         if let Some(&c) = self.channels.iter().find(|&&c| c == 0 || c > 1024) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "model.channels",
                 c,
                 "each must be in 1..=1024",
@@ -288,7 +288,7 @@ impl ModelConfig {
         }
         let factor = 1usize << self.channels.len();
         if !size.is_multiple_of(factor) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "model.channels",
                 format!("{:?}", self.channels),
                 format!(
@@ -300,7 +300,7 @@ impl ModelConfig {
         finite_pos("model.height_scale", f64::from(self.height_scale))?;
         let s = self.leaky_slope;
         if !(s.is_finite() && (0.0..1.0).contains(&s)) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "model.leaky_slope",
                 s,
                 "must be in [0, 1)",
@@ -319,10 +319,10 @@ impl TrainConfig {
     /// Checks the optimisation settings.
     pub fn validate(&self) -> Result<()> {
         if self.epochs == 0 {
-            return Err(LearnError::invalid("train.epochs", 0, "must be > 0"));
+            return Err(SwaeError::invalid("train.epochs", 0, "must be > 0"));
         }
         if self.batch_size < 2 {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "train.batch_size",
                 self.batch_size,
                 "must be >= 2 (the Wasserstein term compares batches)",
@@ -331,7 +331,7 @@ impl TrainConfig {
         finite_pos("train.learning_rate", self.learning_rate)?;
         let f = self.final_lr_fraction;
         if !(f.is_finite() && f > 0.0 && f <= 1.0) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "train.final_lr_fraction",
                 f,
                 "must be in (0, 1]",
@@ -340,11 +340,11 @@ impl TrainConfig {
         finite_nonneg("train.l1_weight", f64::from(self.l1_weight))?;
         finite_nonneg("train.swd_weight", f64::from(self.swd_weight))?;
         if self.projections == 0 {
-            return Err(LearnError::invalid("train.projections", 0, "must be > 0"));
+            return Err(SwaeError::invalid("train.projections", 0, "must be > 0"));
         }
         let p = self.swd_power;
         if !(p.is_finite() && p >= 1.0) {
-            return Err(LearnError::invalid(
+            return Err(SwaeError::invalid(
                 "train.swd_power",
                 p,
                 "must be finite and >= 1",

@@ -28,7 +28,7 @@ pub use burn::tensor::Device;
 pub use checkpoint::{Checkpoint, Manifest, TrainingSummary, load_checkpoint, save_checkpoint};
 pub use config::{DatasetConfig, ModelConfig, Prior, SwaeConfig, TrainConfig};
 pub use dataset::{CropDataset, generate_datasets};
-pub use error::{LearnError, Result};
+pub use error::{Result, SwaeError};
 pub use eval::{EvalReport, GroupEval, LatentNorm, evaluate};
 pub use frozen::FrozenEncoder;
 pub use model::Swae;
@@ -55,9 +55,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .file_name()
         .map_or_else(|| "out".into(), |f| f.to_string_lossy().into_owned());
     let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| LearnError::io("writing", &tmp, e))?;
+    std::fs::write(&tmp, bytes).map_err(|e| SwaeError::io("writing", &tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        LearnError::io("renaming into", path, e)
+        SwaeError::io("renaming into", path, e)
     })
 }

@@ -28,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use vw_terrain::{CropSampler, Heightmap, Pose2, Scan, ScanSet, TerrainPreset};
 
 use crate::config::DatasetConfig;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 use crate::fnv1a64;
 
 const MAGIC: &[u8; 8] = b"VWCROPS\0";
@@ -101,7 +101,7 @@ pub fn build_sources(config: &DatasetConfig, assets: &Path) -> Result<(Vec<CropS
         }
     }
     if sources.len() > usize::from(u8::MAX) {
-        return Err(LearnError::InvalidInput(format!(
+        return Err(SwaeError::InvalidInput(format!(
             "{} crop sources; at most 255 are supported",
             sources.len()
         )));
@@ -125,7 +125,7 @@ impl CropDataset {
     ) -> Result<Self> {
         config.validate()?;
         if sources.is_empty() {
-            return Err(LearnError::InvalidInput("no crop sources".into()));
+            return Err(SwaeError::InvalidInput("no crop sources".into()));
         }
         let n_stages = n_stages.min(sources.len());
         let n_scans = sources.len() - n_stages;
@@ -172,7 +172,7 @@ impl CropDataset {
     ) -> Result<Self> {
         let len = size * size;
         if size < 2 || crops.len() != sources.len() * len {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "{} heights for {} crops of {size} x {size}",
                 crops.len(),
                 sources.len()
@@ -182,13 +182,13 @@ impl CropDataset {
             .iter()
             .find(|&&s| usize::from(s) >= source_names.len())
         {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "source index {bad} but only {} sources",
                 source_names.len()
             )));
         }
         if crops.iter().any(|h| !h.is_finite()) {
-            return Err(LearnError::InvalidInput("non-finite crop height".into()));
+            return Err(SwaeError::InvalidInput("non-finite crop height".into()));
         }
         Ok(Self {
             size,
@@ -268,7 +268,7 @@ impl CropDataset {
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
         let limit = f32::from(i16::MAX) * QUANTUM;
         if let Some(h) = self.crops.iter().find(|h| h.abs() > limit) {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "crop height {h} m outside the storable +-{limit} m"
             )));
         }
@@ -299,7 +299,7 @@ impl CropDataset {
 
     /// Parses the `.vwcrops` format; `origin` names the file in errors.
     pub fn from_bytes(bytes: &[u8], origin: &Path) -> Result<Self> {
-        let bad = |reason: String| LearnError::BadDataset {
+        let bad = |reason: String| SwaeError::BadDataset {
             path: origin.to_path_buf(),
             reason,
         };
@@ -385,7 +385,7 @@ impl CropDataset {
     /// Reads a data set written by [`save`](Self::save).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| LearnError::io("reading", path, e))?;
+        let bytes = std::fs::read(path).map_err(|e| SwaeError::io("reading", path, e))?;
         Self::from_bytes(&bytes, path)
     }
 }

@@ -5,21 +5,30 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use burn::tensor::{Device, Tensor, TensorData};
-use vw_env::{Action, Observation, Policy};
+use vw_env::{Action, Observation, Policy, PolicyError};
+use vw_swae::FrozenEncoder;
 
-use crate::checkpoint::load_checkpoint;
-use crate::config::PpoConfig;
-use crate::error::{Result, RlError};
+use crate::checkpoint::load_policy_checkpoint;
+use crate::config::{ACT_DIM, PolicyConfig, to_env_action};
+use crate::error::{AgentError, Result};
 use crate::features::FeatureExtractor;
 use crate::network::ActorCritic;
-use crate::normalize::RunningMeanStd;
+use crate::normalizer::RunningMeanStd;
 use crate::prior::{ActionPrior, PriorBank};
 use crate::tensors::to_vec;
-use crate::trainer::{ACT_DIM, load_encoder, to_env_action};
 
 /// Where the bundled trained policy lives inside an asset directory.
 pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
     assets.join("policy")
+}
+
+/// The frozen encoder in `dir` (the bundled one in `assets` when `None`) and the
+/// checksum of its weights.
+pub fn load_encoder(dir: Option<&Path>, assets: &Path) -> Result<(Arc<FrozenEncoder>, String)> {
+    let dir = dir.map_or_else(|| vw_swae::bundled_encoder_dir(assets), Path::to_path_buf);
+    let (_, manifest) = vw_swae::checkpoint::read_manifest(&dir)?;
+    let encoder = FrozenEncoder::load(&dir)?;
+    Ok((Arc::new(encoder), manifest.weights_fnv1a64))
 }
 
 /// A trained actor ready to drive (deterministic: the Gaussian's mean, clipped to the
@@ -42,63 +51,63 @@ impl Agent {
     /// policy was trained with.
     pub fn load(dir: &Path, assets: &Path) -> Result<Self> {
         let device = Device::default();
-        let ck = load_checkpoint(dir, &device)?;
-        let (encoder, sum) = load_encoder(&ck.config, assets)?;
-        if sum != ck.manifest.encoder_fnv1a64 {
-            return Err(RlError::bad_checkpoint(
+        let ck = load_policy_checkpoint(dir, &device)?;
+        let (encoder, sum) = load_encoder(ck.encoder.as_deref(), assets)?;
+        if sum != ck.encoder_fnv1a64 {
+            return Err(AgentError::bad_checkpoint(
                 dir,
                 format!(
                     "the policy was trained on encoder weights {}, but the encoder found is {sum}",
-                    ck.manifest.encoder_fnv1a64
+                    ck.encoder_fnv1a64
                 ),
             ));
         }
-        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo);
-        if features.dim() != ck.manifest.obs_dim {
-            return Err(RlError::bad_checkpoint(
+        let features = FeatureExtractor::for_config(encoder, &ck.config);
+        if features.dim() != ck.model.obs_dim() {
+            return Err(AgentError::bad_checkpoint(
                 dir,
                 format!(
                     "the network takes {} inputs, the encoder gives {}",
-                    ck.manifest.obs_dim,
+                    ck.model.obs_dim(),
                     features.dim()
                 ),
             ));
         }
-        Ok(Self {
-            features,
-            net: ck.model,
-            obs_rms: ck.config.ppo.norm_obs.then_some(ck.manifest.state.obs_rms),
-            obs_clip: ck.config.ppo.obs_clip,
-            action_scale: ck.config.ppo.action_scale,
-            prior: ck.config.ppo.action_prior,
-            device,
-            dir: dir.to_path_buf(),
-        })
+        let obs_rms = ck.config.norm_obs.then_some(ck.obs_rms);
+        let mut agent = Self::from_parts(features, ck.model, obs_rms, &ck.config);
+        agent.dir = dir.to_path_buf();
+        Ok(agent)
     }
 
     /// An agent from an in-memory network (validation during training); clipping, scale
-    /// and prior from `ppo`.
+    /// and prior from `config`.
     pub fn from_parts(
         features: FeatureExtractor,
         net: ActorCritic,
         obs_rms: Option<RunningMeanStd>,
-        ppo: &PpoConfig,
+        config: &PolicyConfig,
     ) -> Self {
         Self {
             features,
             net,
             obs_rms,
-            obs_clip: ppo.obs_clip,
-            action_scale: ppo.action_scale,
-            prior: ppo.action_prior,
+            obs_clip: config.obs_clip,
+            action_scale: config.action_scale,
+            prior: config.action_prior,
             device: Device::default(),
             dir: PathBuf::new(),
         }
     }
 
-    /// The directory it was loaded from.
+    /// The directory it was loaded from (empty for an in-memory agent).
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// The fixed controller its actions are added to ([`ActionPrior::None`]: the
+    /// network alone drives).
+    pub fn action_prior(&self) -> ActionPrior {
+        self.prior
     }
 
     /// Cells of the square elevation crop it takes (`size * size`).
@@ -124,7 +133,7 @@ impl Agent {
         if obs.is_empty() {
             return Ok(Vec::new());
         }
-        let prior = priors.means(obs);
+        let prior = priors.means(obs)?;
         let mut x = self.features.features(obs, &prior)?;
         if let Some(rms) = &self.obs_rms {
             rms.normalize(&mut x, self.obs_clip);
@@ -141,34 +150,30 @@ impl Agent {
 }
 
 /// [`Agent`] as a [`Policy`], one episode at a time (the agent is shared; the prior's
-/// controller is this policy's own).
+/// controller is this policy's own). Its name is the agent's row in reports: `rl` for
+/// the network alone, `rl_residual` for a network over an action prior.
 #[derive(Debug)]
 pub struct LearnedPolicy {
     agent: Arc<Agent>,
     priors: PriorBank,
-    errors: usize,
+    name: String,
 }
 
 impl LearnedPolicy {
-    /// Wraps a shared agent.
-    pub fn new(agent: Arc<Agent>) -> Self {
+    /// Wraps a shared agent under the report name `name`.
+    pub fn new(agent: Arc<Agent>, name: impl Into<String>) -> Self {
         let priors = agent.prior_bank(1);
         Self {
             agent,
             priors,
-            errors: 0,
+            name: name.into(),
         }
-    }
-
-    /// Observations the agent could not act on (and stopped the vehicle instead).
-    pub fn errors(&self) -> usize {
-        self.errors
     }
 }
 
 impl Policy for LearnedPolicy {
     fn name(&self) -> &str {
-        "rl"
+        &self.name
     }
 
     /// A new episode: the prior's controller starts afresh.
@@ -176,32 +181,16 @@ impl Policy for LearnedPolicy {
         self.priors.reset_all();
     }
 
-    /// The agent's action; a malformed observation (wrong crop size, NaN) stops the
-    /// vehicle rather than panicking, and is counted in [`LearnedPolicy::errors`].
-    fn act(&mut self, obs: &Observation) -> Action {
-        match self
+    /// The agent's action; a malformed observation (wrong crop size, NaN) or a failed
+    /// network call is an error with its cause, never a made-up action.
+    fn act(&mut self, obs: &Observation) -> std::result::Result<Action, PolicyError> {
+        let actions = self
             .agent
             .act_batch(std::slice::from_ref(obs), &mut self.priors)
-        {
-            Ok(a) => a.first().copied().unwrap_or([0.0, 0.0]),
-            Err(_) => {
-                self.errors += 1;
-                [0.0, 0.0]
-            }
-        }
-    }
-}
-
-/// Makes a [`LearnedPolicy`] per evaluation trial (all share one agent).
-#[derive(Debug, Clone)]
-pub struct LearnedPolicyFactory(pub Arc<Agent>);
-
-impl vw_eval::PolicyFactory for LearnedPolicyFactory {
-    fn name(&self) -> String {
-        "rl".into()
-    }
-
-    fn make(&self) -> Box<dyn Policy> {
-        Box::new(LearnedPolicy::new(self.0.clone()))
+            .map_err(|e| PolicyError::caused_by(self.name.clone(), e))?;
+        actions
+            .first()
+            .copied()
+            .ok_or_else(|| PolicyError::new(self.name.clone(), "the network returned no action"))
     }
 }

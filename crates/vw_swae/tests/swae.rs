@@ -9,13 +9,13 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vw_learn::checkpoint::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
-use vw_learn::dataset::{CropDataset, build_sources};
-use vw_learn::eval::{encode_raw, reconstruct};
-use vw_learn::model::flat_parameters;
-use vw_learn::swd::{matrix, random_projections, sliced_wasserstein};
-use vw_learn::{
-    Device, FrozenEncoder, LearnError, SwaeConfig, Trainer, TrainingSummary, load_checkpoint,
+use vw_swae::checkpoint::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
+use vw_swae::dataset::{CropDataset, build_sources};
+use vw_swae::eval::{encode_raw, reconstruct};
+use vw_swae::model::flat_parameters;
+use vw_swae::swd::{matrix, random_projections, sliced_wasserstein};
+use vw_swae::{
+    Device, FrozenEncoder, SwaeConfig, SwaeError, Trainer, TrainingSummary, load_checkpoint,
     save_checkpoint, train,
 };
 
@@ -156,9 +156,9 @@ fn training_logs_every_epoch_and_beats_the_mean_baseline() {
     let line = t.log[0].csv_line();
     assert_eq!(
         line.split(',').count(),
-        vw_learn::EpochRecord::CSV_HEADER.split(',').count()
+        vw_swae::EpochRecord::CSV_HEADER.split(',').count()
     );
-    let report = vw_learn::evaluate(&t.model, &config.model, &heldout, &device()).unwrap();
+    let report = vw_swae::evaluate(&t.model, &config.model, &heldout, &device()).unwrap();
     assert_eq!(report.overall.crops, 16);
     assert_eq!(report.per_source.len(), 2);
     assert!(report.overall.rmse_m.is_finite() && report.overall.mean_baseline_rmse_m > 0.0);
@@ -258,13 +258,13 @@ fn save_load_round_trip_gives_identical_outputs() {
     nan[3] = f32::NAN;
     assert!(matches!(
         frozen.encode_batch(&nan, 1),
-        Err(LearnError::InvalidInput(_))
+        Err(SwaeError::InvalidInput(_))
     ));
 }
 
 fn expect_bad_checkpoint(dir: &Path, needle: &str) {
     match FrozenEncoder::load(dir) {
-        Err(LearnError::BadCheckpoint { reason, .. }) => {
+        Err(SwaeError::BadCheckpoint { reason, .. }) => {
             assert!(
                 reason.contains(needle),
                 "reason `{reason}` lacks `{needle}`"
@@ -309,7 +309,7 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
     let garbage = vec![7u8; 300];
     std::fs::write(d.path().join(WEIGHTS_FILE), &garbage).unwrap();
     let m = std::fs::read_to_string(d.path().join(MANIFEST_FILE)).unwrap();
-    let (_, manifest) = vw_learn::checkpoint::read_manifest(good.path()).unwrap();
+    let (_, manifest) = vw_swae::checkpoint::read_manifest(good.path()).unwrap();
     let m = m
         .replace(
             &format!("weights_bytes = {}", manifest.weights_bytes),
@@ -317,12 +317,12 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
         )
         .replace(
             &manifest.weights_fnv1a64,
-            &format!("{:016x}", vw_learn::fnv1a64(&garbage)),
+            &format!("{:016x}", vw_swae::fnv1a64(&garbage)),
         );
     std::fs::write(d.path().join(MANIFEST_FILE), m).unwrap();
     assert!(matches!(
         FrozenEncoder::load(d.path()),
-        Err(LearnError::BadCheckpoint { .. })
+        Err(SwaeError::BadCheckpoint { .. })
     ));
 
     // A config with another latent size than the manifest.
@@ -350,7 +350,7 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
         d.path().join(WEIGHTS_FILE),
     )
     .unwrap();
-    let (_, bigman) = vw_learn::checkpoint::read_manifest(bigdir.path()).unwrap();
+    let (_, bigman) = vw_swae::checkpoint::read_manifest(bigdir.path()).unwrap();
     let m = std::fs::read_to_string(d.path().join(MANIFEST_FILE))
         .unwrap()
         .replace(
@@ -366,13 +366,13 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
     std::fs::write(d.path().join(MANIFEST_FILE), "format = 3\n[[[").unwrap();
     assert!(matches!(
         FrozenEncoder::load(d.path()),
-        Err(LearnError::BadCheckpoint { .. })
+        Err(SwaeError::BadCheckpoint { .. })
     ));
     let d = copy();
     std::fs::remove_file(d.path().join(WEIGHTS_FILE)).unwrap();
     assert!(matches!(
         FrozenEncoder::load(d.path()),
-        Err(LearnError::Io { .. })
+        Err(SwaeError::Io { .. })
     ));
     let d = copy();
     let text = std::fs::read_to_string(d.path().join(CONFIG_FILE)).unwrap();
@@ -406,14 +406,14 @@ fn nan_and_out_of_range_config_values_are_rejected() {
         let t = text.replace(field, bad);
         let err = SwaeConfig::from_toml(&t, "test").unwrap_err();
         assert!(
-            matches!(err, LearnError::InvalidConfig { .. }),
+            matches!(err, SwaeError::InvalidConfig { .. }),
             "{bad}: {err}"
         );
     }
     let t = text.replace("latent = 64", "latent = 64\nlatnet = 3");
     assert!(matches!(
         SwaeConfig::from_toml(&t, "test"),
-        Err(LearnError::ConfigParse { .. })
+        Err(SwaeError::ConfigParse { .. })
     ));
     let mut c = SwaeConfig::default();
     c.model.channels = vec![8; 7]; // 64 is not divisible by 2^7
@@ -444,7 +444,7 @@ fn dataset_files_round_trip_and_reject_corruption() {
 
     let bytes = std::fs::read(&path).unwrap();
     let check = |b: &[u8], needle: &str| match CropDataset::from_bytes(b, &path) {
-        Err(LearnError::BadDataset { reason, .. }) => {
+        Err(SwaeError::BadDataset { reason, .. }) => {
             assert!(reason.contains(needle), "`{reason}` lacks `{needle}`");
         }
         other => panic!("expected BadDataset ({needle}), got {other:?}"),
@@ -464,7 +464,7 @@ fn dataset_files_round_trip_and_reject_corruption() {
     check(&padded, "truncated or padded");
     assert!(matches!(
         CropDataset::load(dir.path().join("missing.vwcrops")),
-        Err(LearnError::Io { .. })
+        Err(SwaeError::Io { .. })
     ));
     // Heights the format cannot hold are refused when writing.
     let mut crops = set.crops().to_vec();
@@ -500,14 +500,14 @@ fn terrain_crops_come_from_every_stage_and_the_scans_deterministically() {
     let c = CropDataset::sample(&config, &sources, n_stages, 400, 11, 2).unwrap();
     assert_eq!(a, b);
     assert_ne!(a.crops(), c.crops());
-    let fp = vw_learn::dataset::fingerprint(&sources);
+    let fp = vw_swae::dataset::fingerprint(&sources);
     assert_ne!(fp, 0);
     assert_eq!(a.terrain_fingerprint(), fp);
     assert_eq!(
-        vw_learn::dataset::fingerprint(&sources[..4]),
-        vw_learn::dataset::fingerprint(&sources[..4])
+        vw_swae::dataset::fingerprint(&sources[..4]),
+        vw_swae::dataset::fingerprint(&sources[..4])
     );
-    assert_ne!(vw_learn::dataset::fingerprint(&sources[..4]), fp);
+    assert_ne!(vw_swae::dataset::fingerprint(&sources[..4]), fp);
     let back = CropDataset::from_bytes(&a.to_bytes().unwrap(), Path::new("mem")).unwrap();
     assert_eq!(back.terrain_fingerprint(), fp);
     let scans = a.sources().iter().filter(|&&s| usize::from(s) >= 4).count();
@@ -529,11 +529,11 @@ fn terrain_crops_come_from_every_stage_and_the_scans_deterministically() {
 
 #[test]
 fn the_bundled_encoder_loads_and_encodes() {
-    let dir = vw_learn::bundled_encoder_dir(&vw_terrain::asset_dir());
+    let dir = vw_swae::bundled_encoder_dir(&vw_terrain::asset_dir());
     let enc = FrozenEncoder::load(&dir).unwrap();
     assert_eq!(enc.crop_size(), 64);
     assert_eq!(enc.latent(), SwaeConfig::default().model.latent);
-    let (config, manifest) = vw_learn::checkpoint::read_manifest(&dir).unwrap();
+    let (config, manifest) = vw_swae::checkpoint::read_manifest(&dir).unwrap();
     assert_eq!(
         config,
         SwaeConfig::default(),

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ModelConfig;
 use crate::dataset::CropDataset;
-use crate::error::{LearnError, Result};
+use crate::error::{Result, SwaeError};
 use crate::model::{Encoder, Swae};
 
 /// Crops per forward pass in the evaluation helpers.
@@ -24,7 +24,7 @@ impl LatentNorm {
     /// Checks lengths and values.
     pub fn validate(&self, latent: usize) -> Result<()> {
         if self.mean.len() != latent || self.std.len() != latent {
-            return Err(LearnError::InvalidInput(format!(
+            return Err(SwaeError::InvalidInput(format!(
                 "normalisation has {} means and {} deviations for latent size {latent}",
                 self.mean.len(),
                 self.std.len()
@@ -33,7 +33,7 @@ impl LatentNorm {
         if self.mean.iter().any(|m| !m.is_finite())
             || self.std.iter().any(|s| !(s.is_finite() && *s > 0.0))
         {
-            return Err(LearnError::InvalidInput(
+            return Err(SwaeError::InvalidInput(
                 "normalisation statistics must be finite with positive deviations".into(),
             ));
         }
@@ -43,9 +43,9 @@ impl LatentNorm {
 
 pub(crate) fn read_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
     t.try_into_data()
-        .map_err(|e| LearnError::Tensor(format!("{e:?}")))?
+        .map_err(|e| SwaeError::Tensor(format!("{e:?}")))?
         .try_to_vec::<f32>()
-        .map_err(|e| LearnError::Tensor(format!("{e:?}")))
+        .map_err(|e| SwaeError::Tensor(format!("{e:?}")))
 }
 
 pub(crate) fn crops_tensor(
@@ -65,7 +65,7 @@ fn check_whole_crops(crops: &[f32], size: usize) -> Result<()> {
     if crops.len().is_multiple_of(size * size) {
         Ok(())
     } else {
-        Err(LearnError::InvalidInput(format!(
+        Err(SwaeError::InvalidInput(format!(
             "{} values is not a whole number of {size} x {size} crops",
             crops.len()
         )))

@@ -8,10 +8,10 @@
 //! and measured worse than it on stages 3-4.
 
 use serde::{Deserialize, Serialize};
-use vw_env::{Observation, Policy};
+use vw_env::{Observation, Policy, PolicyError};
 use vw_planners::{OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig};
 
-use crate::trainer::ACT_DIM;
+use crate::config::ACT_DIM;
 
 /// What the actor's mean is added to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -87,24 +87,32 @@ impl PriorBank {
     /// environment's normalised action divided by `action_scale`, so that the sum with
     /// the actor's output is clipped and scaled like any policy output). Observation `i`
     /// goes to slot `i`; each call is one control step of every slot.
-    pub fn means(&mut self, obs: &[Observation]) -> Vec<f32> {
-        let actions = self.actions_at(0..obs.len(), obs);
-        self.to_policy_units(actions)
+    /// Fails when a controller cannot act on its observation.
+    pub fn means(&mut self, obs: &[Observation]) -> Result<Vec<f32>, PolicyError> {
+        let actions = self.actions_at(0..obs.len(), obs)?;
+        Ok(self.to_policy_units(actions))
     }
 
     /// Like [`PriorBank::means`], and also the same step's actions in the environment's
     /// units (`[obs.len(), ACT_DIM]`, before the division by `action_scale`; zero for
     /// [`ActionPrior::None`]). One control step of every slot, like `means`.
-    pub fn means_and_actions(&mut self, obs: &[Observation]) -> (Vec<f32>, Vec<f32>) {
-        let actions = self.actions_at(0..obs.len(), obs);
-        (self.to_policy_units(actions.clone()), actions)
+    pub fn means_and_actions(
+        &mut self,
+        obs: &[Observation],
+    ) -> Result<(Vec<f32>, Vec<f32>), PolicyError> {
+        let actions = self.actions_at(0..obs.len(), obs)?;
+        Ok((self.to_policy_units(actions.clone()), actions))
     }
 
     /// Like [`PriorBank::means`] for some slots only: observation `k` goes to slot
     /// `slots[k]` (the final observations of the episodes that just ended).
-    pub fn means_at(&mut self, slots: &[usize], obs: &[Observation]) -> Vec<f32> {
-        let actions = self.actions_at(slots.iter().copied(), obs);
-        self.to_policy_units(actions)
+    pub fn means_at(
+        &mut self,
+        slots: &[usize],
+        obs: &[Observation],
+    ) -> Result<Vec<f32>, PolicyError> {
+        let actions = self.actions_at(slots.iter().copied(), obs)?;
+        Ok(self.to_policy_units(actions))
     }
 
     /// One control step of the named slots: their actions in the environment's units,
@@ -113,15 +121,15 @@ impl PriorBank {
         &mut self,
         slots: impl IntoIterator<Item = usize>,
         obs: &[Observation],
-    ) -> Vec<f32> {
+    ) -> Result<Vec<f32>, PolicyError> {
         let mut out = Vec::with_capacity(obs.len() * ACT_DIM);
         for (i, o) in slots.into_iter().zip(obs) {
             match self.controllers.get_mut(i) {
-                Some(Some(c)) => out.extend_from_slice(&c.act(o)),
+                Some(Some(c)) => out.extend_from_slice(&c.act(o)?),
                 _ => out.extend_from_slice(&[0.0; ACT_DIM]),
             }
         }
-        out
+        Ok(out)
     }
 
     /// Environment-unit actions divided by `action_scale`, in place.
@@ -152,10 +160,14 @@ mod tests {
     fn none_is_zero_and_optimistic_is_the_planner_in_policy_units() {
         let o = [obs(0.0, 0.0), obs(0.25, 0.0), obs(-3.0, 0.0)];
         assert_eq!(
-            PriorBank::new(ActionPrior::None, 3, [0.4, 1.0]).means(&o),
+            PriorBank::new(ActionPrior::None, 3, [0.4, 1.0])
+                .means(&o)
+                .unwrap(),
             vec![0.0; 6]
         );
-        let m = PriorBank::new(ActionPrior::Optimistic, 3, [0.4, 1.0]).means(&o);
+        let m = PriorBank::new(ActionPrior::Optimistic, 3, [0.4, 1.0])
+            .means(&o)
+            .unwrap();
         // Cruise 0.3 of top speed is 0.75 of a 0.4 speed scale; steering 2 per radian.
         let want = [0.75, 0.0, 0.75, 0.5, 0.75, -1.0];
         for (a, b) in m.iter().zip(want) {
@@ -168,11 +180,11 @@ mod tests {
         let mut bank = PriorBank::new(ActionPrior::OptimisticRecovery, 2, [0.4, 1.0]);
         // Slot 0 drives, slot 1 stalls after the 1 s grace: after another second it backs out.
         for _ in 0..10 {
-            bank.means(&[obs(0.0, 0.5), obs(0.0, 0.5)]);
+            bank.means(&[obs(0.0, 0.5), obs(0.0, 0.5)]).unwrap();
         }
         let mut last = Vec::new();
         for _ in 0..10 {
-            last = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]);
+            last = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]).unwrap();
         }
         assert!(
             (last[0] - 0.75).abs() < 1e-6,
@@ -180,7 +192,7 @@ mod tests {
         );
         assert!(last[2] < 0.0, "slot 1 reverses: {last:?}");
         bank.reset(1);
-        let fresh = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]);
+        let fresh = bank.means(&[obs(0.0, 0.5), obs(0.0, 0.0)]).unwrap();
         assert!(
             (fresh[2] - 0.75).abs() < 1e-6,
             "a new episode starts driving: {fresh:?}"
@@ -193,16 +205,22 @@ mod tests {
         let mut twin = PriorBank::new(ActionPrior::OptimisticRecovery, 2, [1.0, 1.0]);
         let o = [obs(0.2, 0.5), obs(-0.1, 0.0)];
         for _ in 0..25 {
-            let (means, actions) = bank.means_and_actions(&o);
-            assert_eq!(actions, twin.means(&o), "the actions are the planner's own");
+            let (means, actions) = bank.means_and_actions(&o).unwrap();
+            assert_eq!(
+                actions,
+                twin.means(&o).unwrap(),
+                "the actions are the planner's own"
+            );
             assert_eq!(
                 means,
                 vec![actions[0] / 0.4, actions[1], actions[2] / 0.4, actions[3]]
             );
         }
         // Slot 1 has stalled for 2.5 s: both banks back it out, so the state advanced once per call.
-        assert!(bank.means_and_actions(&o).1[2] < 0.0);
-        let none = PriorBank::new(ActionPrior::None, 2, [0.4, 1.0]).means_and_actions(&o);
+        assert!(bank.means_and_actions(&o).unwrap().1[2] < 0.0);
+        let none = PriorBank::new(ActionPrior::None, 2, [0.4, 1.0])
+            .means_and_actions(&o)
+            .unwrap();
         assert_eq!(none, (vec![0.0; 4], vec![0.0; 4]));
     }
 
@@ -212,16 +230,18 @@ mod tests {
         let mut some = PriorBank::new(ActionPrior::OptimisticRecovery, 3, [0.4, 1.0]);
         let o = [obs(0.1, 0.5), obs(-0.2, 0.0), obs(0.3, 0.5)];
         for _ in 0..25 {
-            let m = all.means(&o);
-            let s = some.means_at(&[1], &o[1..2]);
+            let m = all.means(&o).unwrap();
+            let s = some.means_at(&[1], &o[1..2]).unwrap();
             assert_eq!(s, m[2..4], "slot 1 follows its own episode either way");
         }
         // Slot 1 stalled for 2.5 s and backs out; slots 0 and 2 of `some` never stepped.
-        assert!(all.means(&o)[2] < 0.0);
-        let fresh = some.means_at(&[0, 2], &[o[0].clone(), o[2].clone()]);
+        assert!(all.means(&o).unwrap()[2] < 0.0);
+        let fresh = some
+            .means_at(&[0, 2], &[o[0].clone(), o[2].clone()])
+            .unwrap();
         assert_eq!(
             fresh,
-            [all.means(&o)[0..2].to_vec(), vec![0.75, 0.6]].concat()
+            [all.means(&o).unwrap()[0..2].to_vec(), vec![0.75, 0.6]].concat()
         );
     }
 }

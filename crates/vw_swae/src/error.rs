@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-/// Result alias for `vw_learn`.
-pub type Result<T> = std::result::Result<T, LearnError>;
+/// Result alias for `vw_swae`.
+pub type Result<T> = std::result::Result<T, SwaeError>;
 
 /// Everything that can go wrong while building data sets, training, saving or loading.
 #[derive(Debug, thiserror::Error)]
-pub enum LearnError {
+pub enum SwaeError {
     /// A configuration value is out of range or not finite.
     #[error("invalid config value `{field}` = {value}: {reason}")]
     InvalidConfig {
@@ -77,8 +77,8 @@ pub enum LearnError {
     Tensor(String),
 }
 
-impl LearnError {
-    /// Shorthand for [`LearnError::InvalidConfig`].
+impl SwaeError {
+    /// Shorthand for [`SwaeError::InvalidConfig`].
     pub fn invalid(
         field: impl Into<String>,
         value: impl std::fmt::Display,

@@ -1,0 +1,88 @@
+//! The settings of a trained policy that driving needs: the slice of a run's `[ppo]`
+//! table that shapes the network, its input and its output.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{AgentError, Result};
+use crate::prior::ActionPrior;
+
+/// Action dimensions: `[speed, steering]`.
+pub const ACT_DIM: usize = 2;
+
+/// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
+pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> vw_env::Action {
+    [
+        a[0].clamp(-1.0, 1.0) * scale[0],
+        a[1].clamp(-1.0, 1.0) * scale[1],
+    ]
+}
+
+/// What a trained policy is, as its run's `[ppo]` table records it (`vw_rl::PpoConfig`
+/// holds the same fields with their defaults and reasons; this is the part a deployed
+/// policy reads). Every field is required but the two added after the first release,
+/// which read as `false` when absent (their networks never saw those inputs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyConfig {
+    /// Hidden layer widths of the actor and of the critic (tanh).
+    pub hidden: Vec<usize>,
+    /// Initial log standard deviation (shapes the parameter, not the deterministic action).
+    pub init_log_std: f32,
+    /// Scale from the actor's `[-1, 1]` outputs to the environment's `[speed, steering]`.
+    pub action_scale: [f32; ACT_DIM],
+    /// Fixed controller the actor's output is added to.
+    pub action_prior: ActionPrior,
+    /// The network also sees the prior's action mean (ignored without a prior).
+    #[serde(default)]
+    pub prior_input: bool,
+    /// The network also sees the chassis roll and pitch.
+    #[serde(default)]
+    pub tilt_input: bool,
+    /// Observations are normalised with the run's running statistics.
+    pub norm_obs: bool,
+    /// Normalised observations are clipped to +-this.
+    pub obs_clip: f32,
+}
+
+impl PolicyConfig {
+    /// Whether feature rows carry the prior's action (a prior, and `prior_input`).
+    pub fn feeds_prior(&self) -> bool {
+        self.prior_input && self.action_prior != ActionPrior::None
+    }
+
+    /// Checks every field's range (field names as in the run's TOML, `ppo.` first).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.obs_clip.is_finite() && self.obs_clip > 0.0) {
+            return Err(AgentError::config(
+                "ppo.obs_clip",
+                self.obs_clip,
+                "must be finite and > 0",
+            ));
+        }
+        if !self.init_log_std.is_finite() {
+            return Err(AgentError::config(
+                "ppo.init_log_std",
+                self.init_log_std,
+                "must be finite",
+            ));
+        }
+        if self
+            .action_scale
+            .iter()
+            .any(|&a| !(a.is_finite() && a > 0.0 && a <= 1.0))
+        {
+            return Err(AgentError::config(
+                "ppo.action_scale",
+                format!("{:?}", self.action_scale),
+                "each must be in (0, 1]",
+            ));
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(AgentError::config(
+                "ppo.hidden",
+                format!("{:?}", self.hidden),
+                "needs at least one layer, every width > 0",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,31 @@
+//! Vertiwheel's trained policy for driving, without the trainer: what evaluation, the
+//! Python package and a robot load.
+//!
+//! An observation becomes an action in four steps, one module each:
+//! - [`features`]: `[frozen SWAE latent, heading error, speed]` (plus the prior's action
+//!   and the tilt when the run asked for them);
+//! - [`normalizer`]: the run's running observation statistics, clipped;
+//! - [`network`]: the actor's mean (the critic rides along in the weights);
+//! - [`prior`]: the fixed controller a residual policy's output is added to, if any;
+//!
+//! [`agent`] ties them together and loads them from a checkpoint or exported policy
+//! ([`checkpoint`]); [`config`] is the slice of the run's config that defines a policy.
+
+pub mod agent;
+pub mod checkpoint;
+pub mod config;
+mod error;
+pub mod features;
+pub mod network;
+pub mod normalizer;
+pub mod prior;
+pub mod tensors;
+
+pub use agent::{Agent, LearnedPolicy, bundled_policy_dir, load_encoder};
+pub use checkpoint::{PolicyCheckpoint, load_policy_checkpoint};
+pub use config::{ACT_DIM, PolicyConfig, to_env_action};
+pub use error::{AgentError, Result};
+pub use features::FeatureExtractor;
+pub use network::ActorCritic;
+pub use normalizer::RunningMeanStd;
+pub use prior::{ActionPrior, PriorBank};
