@@ -11,6 +11,7 @@ mod terrain;
 mod train;
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +22,10 @@ struct Cli {
     /// Asset directory (bundled scans); default `$VW_ASSET_DIR` or the repository's `assets/`.
     #[arg(long, global = true)]
     assets: Option<PathBuf>,
+    /// On an error, also print the backtrace (captured when `RUST_BACKTRACE=1` or
+    /// `RUST_LIB_BACKTRACE=1` is set); `VW_BACKTRACE=1` does the same.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,8 +52,37 @@ enum Command {
     Swae(swae::SwaeCommand),
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
     let cli = Cli::parse();
+    let verbose = cli.verbose || std::env::var_os("VW_BACKTRACE").is_some_and(|v| v == "1");
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}", error_report(&e, verbose));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `error: <message>` and one `caused by:` line per cause; the backtrace only when asked
+/// for, so that a shell with `RUST_BACKTRACE=1` set does not bury the message.
+fn error_report(e: &anyhow::Error, verbose: bool) -> String {
+    let mut text = format!("error: {e}");
+    for cause in e.chain().skip(1) {
+        text.push_str(&format!("\n  caused by: {cause}"));
+    }
+    if verbose {
+        let bt = e.backtrace();
+        if bt.status() == std::backtrace::BacktraceStatus::Captured {
+            text.push_str(&format!("\n\nbacktrace:\n{bt}"));
+        } else {
+            text.push_str("\n\n(no backtrace captured: set RUST_BACKTRACE=1 as well)");
+        }
+    }
+    text
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
     let assets = cli.assets.unwrap_or_else(vw_terrain::asset_dir);
     match cli.command {
         Command::Terrain(cmd) => terrain::run(cmd, &assets),

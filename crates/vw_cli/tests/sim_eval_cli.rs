@@ -10,6 +10,15 @@ fn vw(args: &[&str]) -> Output {
         .expect("vw runs")
 }
 
+/// `vw args` with extra environment variables.
+fn vw_with_env(args: &[&str], vars: &[(&str, &str)]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vw"))
+        .args(args)
+        .envs(vars.iter().copied())
+        .output()
+        .expect("vw runs")
+}
+
 fn ok(out: &Output) -> String {
     assert!(
         out.status.success(),
@@ -140,5 +149,39 @@ fn benchmarks_print_one_json_object_with_the_documented_keys() {
     .unwrap();
     for key in ["physics_steps_per_s", "real_time_factor", "scaling_2_cores"] {
         assert!(sim[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+}
+
+/// An error prints its message and causes; a shell's `RUST_BACKTRACE=1` adds no stack
+/// trace unless `-v` or `VW_BACKTRACE=1` asks for one.
+#[test]
+fn errors_print_the_message_and_causes_and_a_backtrace_only_when_asked() {
+    let out = tempfile::tempdir().unwrap();
+    let args = [
+        "eval",
+        "--stages",
+        "7",
+        "--trials",
+        "1",
+        "--out",
+        out.path().to_str().unwrap(),
+    ];
+    let plain = vw_with_env(&args, &[("RUST_BACKTRACE", "1")]);
+    let text = String::from_utf8_lossy(&plain.stderr);
+    assert!(!plain.status.success());
+    assert!(
+        text.starts_with("error: ") && text.contains("stage"),
+        "{text}"
+    );
+    assert!(!text.to_lowercase().contains("backtrace"), "{text}");
+    for (extra, vars) in [
+        (Some("-v"), vec![("RUST_BACKTRACE", "1")]),
+        (None, vec![("RUST_BACKTRACE", "1"), ("VW_BACKTRACE", "1")]),
+    ] {
+        let mut with = args.to_vec();
+        with.extend(extra);
+        let run = vw_with_env(&with, &vars);
+        let text = String::from_utf8_lossy(&run.stderr);
+        assert!(text.contains("\n\nbacktrace:\n"), "{text}");
     }
 }
