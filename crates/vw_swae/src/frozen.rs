@@ -1,6 +1,7 @@
 //! The frozen encoder RL uses: crops in, standardised latent vectors out, no autodiff.
 
 use std::path::Path;
+use std::time::Instant;
 
 use burn::tensor::Device;
 
@@ -8,6 +9,7 @@ use crate::checkpoint::load_checkpoint;
 use crate::config::ModelConfig;
 use crate::error::{Result, SwaeError};
 use crate::eval::{LatentNorm, crops_tensor, read_vec};
+use crate::fast::{FastEncoder, LayerTimes};
 use crate::model::Encoder;
 
 /// A pretrained SWAE encoder with its latent normalisation, ready for inference.
@@ -16,9 +18,14 @@ use crate::model::Encoder;
 /// as [`vw_terrain::CropSampler`] writes it, relative to the ground under the vehicle) to
 /// `B * latent` values `(z - mean) / std`, with the per-dimension statistics of the
 /// training crops saved in the checkpoint.
+///
+/// It runs on a hand-written CPU kernel (the weights copied from the burn encoder at
+/// load); [`encode_batch_reference`](Self::encode_batch_reference) runs the same weights
+/// through burn, and the two agree to rounding (the tests hold them within 1e-4).
 #[derive(Debug)]
 pub struct FrozenEncoder {
     encoder: Encoder,
+    fast: FastEncoder,
     model: ModelConfig,
     size: usize,
     mean: Vec<f32>,
@@ -72,8 +79,10 @@ impl FrozenEncoder {
         }
         let device = device.clone().inner();
         let encoder = encoder.valid().to_device(&device);
+        let fast = FastEncoder::new(&encoder, size, model.height_scale)?;
         Ok(Self {
             encoder,
+            fast,
             size,
             mean: norm.mean.clone(),
             inv_std: norm.std.iter().map(|s| 1.0 / s).collect(),
@@ -98,6 +107,12 @@ impl FrozenEncoder {
         self.size * self.size
     }
 
+    /// The instruction set the fast kernel uses (`"AVX2 + FMA"` where the CPU has them,
+    /// else `"portable"`).
+    pub fn kernel(&self) -> &'static str {
+        self.fast.isa_name()
+    }
+
     /// The normalisation statistics.
     pub fn norm(&self) -> &LatentNorm {
         &self.norm
@@ -112,25 +127,47 @@ impl FrozenEncoder {
 
     /// Like [`encode_batch`](Self::encode_batch), into `out` (`batch * latent` values).
     pub fn encode_batch_into(&self, crops: &[f32], batch: usize, out: &mut [f32]) -> Result<()> {
-        let len = self.crop_len();
-        let d = self.latent();
-        if batch == 0 || crops.len() != batch * len {
-            return Err(SwaeError::InvalidInput(format!(
-                "encode_batch: {} values for {batch} crops of {len}",
-                crops.len()
-            )));
-        }
-        if out.len() != batch * d {
-            return Err(SwaeError::InvalidInput(format!(
-                "encode_batch: output holds {} values, need {batch} x {d}",
-                out.len()
-            )));
-        }
-        if crops.iter().any(|h| !h.is_finite()) {
-            return Err(SwaeError::InvalidInput(
-                "encode_batch: non-finite crop height".into(),
-            ));
-        }
+        self.check(crops, batch, out)?;
+        self.fast.encode_raw_into(crops, batch, out, None);
+        self.standardise(out);
+        Ok(())
+    }
+
+    /// Like [`encode_batch_into`](Self::encode_batch_into), also returning the time each
+    /// stage of the fast kernel took (summed over the batch; the clock reads cost about
+    /// 0.1 us per crop).
+    pub fn encode_batch_profiled(
+        &self,
+        crops: &[f32],
+        batch: usize,
+        out: &mut [f32],
+    ) -> Result<LayerTimes> {
+        self.check(crops, batch, out)?;
+        let mut times = LayerTimes::default();
+        self.fast
+            .encode_raw_into(crops, batch, out, Some(&mut times));
+        let t = Instant::now();
+        self.standardise(out);
+        times.norm = t.elapsed();
+        Ok(times)
+    }
+
+    /// [`encode_batch`](Self::encode_batch) through burn's backend (the reference the fast
+    /// kernel is tested and benchmarked against).
+    pub fn encode_batch_reference(&self, crops: &[f32], batch: usize) -> Result<Vec<f32>> {
+        let mut out = vec![0.0; batch * self.latent()];
+        self.encode_batch_reference_into(crops, batch, &mut out)?;
+        Ok(out)
+    }
+
+    /// Like [`encode_batch_reference`](Self::encode_batch_reference), into `out`.
+    pub fn encode_batch_reference_into(
+        &self,
+        crops: &[f32],
+        batch: usize,
+        out: &mut [f32],
+    ) -> Result<()> {
+        self.check(crops, batch, out)?;
         let x = crops_tensor(
             crops,
             batch,
@@ -146,11 +183,43 @@ impl FrozenEncoder {
                 out.len()
             )));
         }
-        for (row_out, row_z) in out.chunks_exact_mut(d).zip(z.chunks_exact(d)) {
-            for (k, (o, v)) in row_out.iter_mut().zip(row_z).enumerate() {
-                *o = (v - self.mean[k]) * self.inv_std[k];
-            }
+        out.copy_from_slice(&z);
+        self.standardise(out);
+        Ok(())
+    }
+
+    /// Errors unless `crops` holds `batch >= 1` finite crops and `out` their latents.
+    fn check(&self, crops: &[f32], batch: usize, out: &[f32]) -> Result<()> {
+        let len = self.crop_len();
+        let d = self.latent();
+        if batch == 0 || crops.len() != batch * len {
+            return Err(SwaeError::InvalidInput(format!(
+                "encode_batch: {} values for {batch} crops of {len}",
+                crops.len()
+            )));
+        }
+        if out.len() != batch * d {
+            return Err(SwaeError::InvalidInput(format!(
+                "encode_batch: output holds {} values, need {batch} x {d}",
+                out.len()
+            )));
+        }
+        // Branch-free within a chunk, so the check vectorises.
+        let finite = |c: &[f32]| c.iter().fold(true, |ok, h| ok & h.is_finite());
+        if !crops.chunks(1024).all(finite) {
+            return Err(SwaeError::InvalidInput(
+                "encode_batch: non-finite crop height".into(),
+            ));
         }
         Ok(())
+    }
+
+    /// `(z - mean) / std` in place, row by row.
+    fn standardise(&self, z: &mut [f32]) {
+        for row in z.chunks_exact_mut(self.latent()) {
+            for ((v, m), s) in row.iter_mut().zip(&self.mean).zip(&self.inv_std) {
+                *v = (*v - m) * s;
+            }
+        }
     }
 }

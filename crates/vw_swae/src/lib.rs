@@ -10,13 +10,15 @@
 //! - [`train`]: pretraining (Adam, cosine learning rate, per-epoch log);
 //! - [`eval`]: reconstruction RMSE against the crop-mean baseline, latent statistics;
 //! - [`checkpoint`]: config + manifest + burnpack weights, checked on load;
-//! - [`FrozenEncoder`]: the inference-only encoder for RL.
+//! - [`FrozenEncoder`]: the inference-only encoder for RL, on a hand-written CPU kernel
+//!   (`fast`) with burn as the reference.
 
 pub mod checkpoint;
 pub mod config;
 pub mod dataset;
 mod error;
 pub mod eval;
+mod fast;
 mod frozen;
 pub mod model;
 pub mod swd;
@@ -30,6 +32,7 @@ pub use config::{DatasetConfig, ModelConfig, Prior, SwaeConfig, TrainConfig};
 pub use dataset::{CropDataset, generate_datasets};
 pub use error::{Result, SwaeError};
 pub use eval::{EvalReport, GroupEval, LatentNorm, evaluate};
+pub use fast::LayerTimes;
 pub use frozen::FrozenEncoder;
 pub use model::Swae;
 pub use train::{EpochRecord, Progress, StepLosses, Trained, Trainer, train};

@@ -206,6 +206,21 @@ impl Encoder {
     pub fn latent(&self) -> usize {
         self.head.weight.dims()[1]
     }
+
+    /// The convolutions, first to last (the fast CPU kernel copies their weights).
+    pub(crate) fn convs(&self) -> &[Conv2d] {
+        &self.convs
+    }
+
+    /// The linear head.
+    pub(crate) fn head(&self) -> &Linear {
+        &self.head
+    }
+
+    /// Negative slope of the leaky ReLUs.
+    pub(crate) fn slope(&self) -> f64 {
+        self.slope
+    }
 }
 
 impl Decoder {
