@@ -9,6 +9,10 @@ use crate::heightmap::Heightmap;
 use crate::image_io::{GrayImage, HeightRange, ImageGeometry};
 use crate::inpaint::fill_missing;
 
+/// More sweeps than this would take minutes on a full scan and change nothing visible
+/// (the fill converges in a few hundred).
+const MAX_FILL_ITERATIONS: usize = 10_000;
+
 /// A rectangle of pixels, row 0 = the image's top row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PixelRect {
@@ -47,7 +51,7 @@ pub struct ScanConfig {
     pub wall_margin: f32,
     /// Fraction of the field, from each edge, searched for wall rows/columns. Default 0.15.
     pub wall_edge_zone: f32,
-    /// Gauss-Seidel sweeps smoothing the no-data fill. Default 200.
+    /// Gauss-Seidel sweeps smoothing the no-data fill, at most 10 000. Default 200.
     pub fill_iterations: usize,
     /// Rock field given by hand; `None` detects it. Default `None`.
     pub field: Option<PixelRect>,
@@ -91,6 +95,13 @@ impl ScanConfig {
                 "must be finite and > 0",
             ));
         }
+        if self.fill_iterations > MAX_FILL_ITERATIONS {
+            return Err(TerrainError::invalid(
+                "fill_iterations",
+                self.fill_iterations,
+                "must be at most 10000",
+            ));
+        }
         if !(0.0..0.5).contains(&self.wall_edge_zone) {
             return Err(TerrainError::invalid(
                 "wall_edge_zone",
@@ -122,8 +133,14 @@ impl Scan {
         config.validate()?;
         let field = match config.field {
             Some(rect)
-                if rect.col + rect.width <= image.width()
-                    && rect.row + rect.height <= image.height() =>
+                if rect
+                    .col
+                    .checked_add(rect.width)
+                    .is_some_and(|e| e <= image.width())
+                    && rect
+                        .row
+                        .checked_add(rect.height)
+                        .is_some_and(|e| e <= image.height()) =>
             {
                 rect
             }
@@ -232,7 +249,7 @@ fn detect_field(image: &GrayImage, config: &ScanConfig) -> std::result::Result<P
     let field_median = u32::from(median(&mut all));
     let is_wall = |mut line: Vec<u16>| {
         line.retain(|&p| p != config.no_data_value);
-        !line.is_empty() && u32::from(median(&mut line)) > field_median + margin
+        !line.is_empty() && u32::from(median(&mut line)) > field_median.saturating_add(margin)
     };
     let row_wall: Vec<bool> = (row0..row0 + rows)
         .map(|r| is_wall((col0..col0 + cols).map(|c| px(c, r)).collect()))
