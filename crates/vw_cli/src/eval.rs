@@ -11,6 +11,7 @@ use vw_eval::LearnedPolicyFactory;
 use vw_eval::{
     EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
 };
+use vw_planners::PlannersConfig;
 use vw_policy::{Agent, bundled_policy_dir};
 
 #[derive(Debug, Args)]
@@ -87,15 +88,6 @@ pub fn load_agent(dir: Option<&Path>, assets: &Path) -> Result<Agent> {
     Agent::load(&dir, assets).with_context(|| format!("loading the policy in {}", dir.display()))
 }
 
-/// The `--planner-config` file.
-#[derive(Debug, Default, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct PlannerConfig {
-    optimistic: vw_planners::OptimisticConfig,
-    naive: vw_planners::NaiveConfig,
-    recovery: vw_planners::RecoveryConfig,
-}
-
 pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let env = match &args.env_config {
         Some(p) => EnvConfig::from_file(p)?,
@@ -109,13 +101,13 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
         seed: args.seed,
         env,
     };
-    let planners: PlannerConfig = match &args.planner_config {
+    let planners = match &args.planner_config {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            toml::from_str(&text).with_context(|| format!("parsing {}", p.display()))?
+            PlannersConfig::from_toml(&text, &p.display().to_string())?
         }
-        None => PlannerConfig::default(),
+        None => PlannersConfig::default(),
     };
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);

@@ -11,10 +11,12 @@
 
 use vw_env::{Observation, PolicyError};
 
+mod config;
 mod naive;
 mod optimistic;
 mod recovery;
 
+pub use config::{ConfigError, PlannersConfig};
 pub use naive::{NaiveConfig, NaivePlanner, RegionScore};
 pub use optimistic::{OptimisticConfig, OptimisticPlanner};
 pub use recovery::{Recovering, RecoveryConfig, RecoveryPhase};
