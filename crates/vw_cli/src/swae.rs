@@ -28,7 +28,8 @@ pub enum SwaeCommand {
     /// Held-out reconstruction RMSE (m) vs the crop-mean baseline, and a PNG of crops beside
     /// their reconstructions.
     Eval(EvalArgs),
-    /// Encoder forward cost (microseconds per crop) at several batch sizes.
+    /// Encoder forward cost (microseconds per crop) at several batch sizes: burn against
+    /// the fast kernel, and the fast kernel stage by stage.
     Bench(BenchArgs),
     /// Print the default configuration (TOML).
     Config,
@@ -93,12 +94,17 @@ pub struct BenchArgs {
     /// Batch sizes to time.
     #[arg(long, value_delimiter = ',', default_value = "1,16,64")]
     batches: Vec<usize>,
-    /// Minimum timed seconds per batch size.
-    #[arg(long, default_value_t = 2.0)]
+    /// Timed seconds per batch size, shared by the repeats of both paths and the stage
+    /// profile.
+    #[arg(long, default_value_t = 3.0)]
     seconds: f64,
-    /// Worker threads for the tensor backend (1 = one core).
+    /// Worker threads for the tensor backend (1 = one core; the fast kernel always runs
+    /// on the calling thread).
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// Timed repeats per batch size and path (the table shows their median).
+    #[arg(long, default_value_t = 7)]
+    repeats: usize,
 }
 
 pub fn run(cmd: SwaeCommand, assets: &Path) -> Result<()> {
@@ -606,16 +612,24 @@ fn bench(a: &BenchArgs, assets: &Path) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.max(1))
         .build()?;
+    let repeats = a.repeats.max(1);
+    // Each batch size: `repeats` slots per path, then one for the stage profile.
+    let slot = a.seconds / (2 * repeats + 1) as f64;
     pool.install(|| -> Result<()> {
         let enc = FrozenEncoder::load(&dir)
             .with_context(|| format!("loading the encoder in {}", dir.display()))?;
         println!(
-            "SWAE encoder forward, {} crop -> latent {}, {} thread(s):",
+            "SWAE encoder forward, {0}x{0} crop -> latent {1}: burn ({2} backend thread(s)) vs \
+             the fast kernel ({3}, one thread); wall-clock us per crop, median of {repeats} \
+             repeats of >= {4:.2} s, the two paths alternating:",
             enc.crop_size(),
             enc.latent(),
-            a.threads.max(1)
+            a.threads.max(1),
+            enc.kernel(),
+            slot,
         );
-        println!("| batch | us per call | us per crop |\n|---|---|---|");
+        println!("| batch | burn | fast | burn / fast |\n|---|---|---|---|");
+        let mut profiles = Vec::new();
         for &b in &a.batches {
             if b == 0 {
                 continue;
@@ -626,17 +640,72 @@ fn bench(a: &BenchArgs, assets: &Path) -> Result<()> {
                 .collect();
             let mut out = vec![0.0f32; b * enc.latent()];
             for _ in 0..3 {
+                enc.encode_batch_reference_into(&crops, b, &mut out)?;
                 enc.encode_batch_into(&crops, b, &mut out)?;
             }
-            let t = Instant::now();
-            let mut calls = 0u64;
-            while t.elapsed().as_secs_f64() < a.seconds || calls < 5 {
-                enc.encode_batch_into(&crops, b, &mut out)?;
+            let (mut burn, mut fast) = (Vec::new(), Vec::new());
+            for _ in 0..repeats {
+                burn.push(per_crop(slot, b, || {
+                    enc.encode_batch_reference_into(&crops, b, &mut out)
+                })?);
+                fast.push(per_crop(slot, b, || {
+                    enc.encode_batch_into(&crops, b, &mut out)
+                })?);
+            }
+            let (burn, fast) = (median(burn), median(fast));
+            println!("| {b} | {burn:.1} | {fast:.1} | {:.1} |", burn / fast);
+            // Stage times of the fast kernel, summed over the calls of one slot.
+            let mut times = vw_swae::LayerTimes::default();
+            let (t, mut calls) = (Instant::now(), 0usize);
+            while t.elapsed().as_secs_f64() < slot || calls < 3 {
+                times.add(&enc.encode_batch_profiled(&crops, b, &mut out)?);
                 calls += 1;
             }
-            let per_call = t.elapsed().as_secs_f64() * 1e6 / calls as f64;
-            println!("| {b} | {per_call:.1} | {:.1} |", per_call / b as f64);
+            profiles.push((b, times, calls * b));
         }
+        print_stages(&profiles);
         Ok(())
     })
+}
+
+/// Wall-clock us per crop of `f` (one call = `b` crops), called for at least
+/// `seconds` and 3 times.
+fn per_crop(seconds: f64, b: usize, mut f: impl FnMut() -> vw_swae::Result<()>) -> Result<f64> {
+    let t = Instant::now();
+    let mut calls = 0u64;
+    while t.elapsed().as_secs_f64() < seconds || calls < 3 {
+        f()?;
+        calls += 1;
+    }
+    Ok(t.elapsed().as_secs_f64() * 1e6 / (calls as f64 * b as f64))
+}
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The fast kernel's stage table: `(batch, summed times, crops timed)` per batch size.
+fn print_stages(profiles: &[(usize, vw_swae::LayerTimes, usize)]) {
+    if let Some((_, first, _)) = profiles.first() {
+        println!("\nFast kernel by stage (us per crop, mean over one slot of calls):");
+        let head: Vec<String> = profiles
+            .iter()
+            .map(|(b, _, _)| format!("batch {b}"))
+            .collect();
+        println!("| stage | {} |", head.join(" | "));
+        println!("|---|{}", "---|".repeat(profiles.len()));
+        let us = |d: std::time::Duration, n: usize| d.as_secs_f64() * 1e6 / n as f64;
+        for (k, (name, _)) in first.stages().iter().enumerate() {
+            let row: Vec<String> = profiles
+                .iter()
+                .map(|(_, t, n)| format!("{:.2}", us(t.stages()[k].1, *n)))
+                .collect();
+            println!("| {name} | {} |", row.join(" | "));
+        }
+        let row: Vec<String> = profiles
+            .iter()
+            .map(|(_, t, n)| format!("{:.2}", us(t.total(), *n)))
+            .collect();
+        println!("| total | {} |", row.join(" | "));
+    }
 }
