@@ -11,6 +11,7 @@ use vw_sim::scenario::{Scenario, StateDifference};
 use vw_sim::{DriveCommand, SimConfig, Simulator, TerrainShape, VehicleModel};
 use vw_terrain::{Heightmap, Pose2};
 
+use crate::bench_clock::{Stopwatch, median};
 use crate::sim::{SimOptions, load_terrain};
 
 #[derive(Debug, Subcommand)]
@@ -74,13 +75,6 @@ struct Timing {
     real_time_factor: f64,
 }
 
-/// CPU time consumed by the calling thread (s), from `/proc/thread-self/schedstat`.
-pub(crate) fn thread_cpu_s() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
-
 #[derive(Debug, Clone, Serialize)]
 struct Parallel {
     vehicles: usize,
@@ -116,24 +110,25 @@ struct TradeoffRow {
 
 #[derive(Debug, Serialize)]
 struct Report {
+    /// Stage 4, one core, the config under test.
     physics_steps_per_s: f64,
     real_time_factor: f64,
+    /// Stage 4, one core, the reference model (`SimConfig::reference`), same run.
+    reference_real_time_factor: f64,
+    /// `real_time_factor / reference_real_time_factor`.
+    speedup: f64,
     scaling_2_cores: f64,
     physics_dt: f32,
     solver_iterations: usize,
     collider: String,
     flat: Timing,
     stage4: Timing,
+    reference_stage4: Timing,
     parallel: Parallel,
     #[serde(skip_serializing_if = "Option::is_none")]
     fidelity: Option<Vec<FidelityRow>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     tradeoff: Option<Vec<TradeoffRow>>,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// The benchmark drive: from just below the map centre, 0.6 m/s at 0.45 rad of left
@@ -163,29 +158,24 @@ fn time_drive(
     for _ in 0..repeats.max(1) {
         let mut sim = Simulator::new(map, model.clone(), *cfg)?;
         sim.spawn(start_on(map))?;
-        let mut wall = 0.0;
-        let mut cpu = 0.0;
+        let mut watch = Stopwatch::new();
+        watch.resume();
         for _ in 0..n {
-            let t0 = Instant::now();
-            let c0 = thread_cpu_s();
             let r = sim.step(DriveCommand::new(BENCH_SPEED, BENCH_STEER));
-            let dt = t0.elapsed().as_secs_f64();
-            wall += dt;
-            cpu += match (c0, thread_cpu_s()) {
-                (Some(a), Some(b)) => b - a,
-                _ => dt,
-            };
             // Off the course or faulted: start over (untimed), as an episode would.
             if !r.is_ok_and(|s| s.on_map) {
+                watch.pause();
                 sim.spawn(start_on(map))?;
+                watch.resume();
             }
         }
-        walls.push(wall);
-        cpus.push(cpu);
+        watch.pause();
+        walls.push(watch.wall_s());
+        cpus.push(watch.cpu_s().unwrap_or(watch.wall_s()));
     }
     let steps = n * per_control;
-    let wall = median(walls);
-    let cpu = median(cpus);
+    let wall = median(&mut walls);
+    let cpu = median(&mut cpus);
     let sps = steps as f64 / cpu.max(1e-9);
     Ok(Timing {
         terrain: name.to_string(),
@@ -252,8 +242,22 @@ fn fidelity_scenarios(model: &VehicleModel) -> Result<Vec<Scenario>> {
     ])
 }
 
+/// The fidelity reference: the reference model (`SimConfig::reference`, the simulator's
+/// defaults before the speed work) at a 1 ms step and 16 solver iterations, with `base`'s
+/// controller, fault and spawn settings.
 fn reference_config(base: &SimConfig) -> SimConfig {
-    base.with_physics_dt(0.001).with_solver_iterations(16)
+    let reference = SimConfig::reference();
+    SimConfig {
+        controller: base.controller,
+        fault: base.fault,
+        settle_time: base.settle_time,
+        spawn_clearance: base.spawn_clearance,
+        flip_tilt_deg: base.flip_tilt_deg,
+        gravity: base.gravity,
+        ..reference
+    }
+    .with_physics_dt(0.001)
+    .with_solver_iterations(16)
 }
 
 fn fidelity(
@@ -292,104 +296,35 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
     let t_flat = time_drive(&flat, &model, &cfg, a.seconds, a.repeats, "flat")?;
     log("timing stage4 ...");
     let t_s4 = time_drive(&stage4, &model, &cfg, a.seconds, a.repeats, "stage4")?;
+    log("timing stage4, reference model ...");
+    let t_ref = time_drive(
+        &stage4,
+        &model,
+        &SimConfig::reference(),
+        a.seconds,
+        a.repeats,
+        "stage4 (reference model)",
+    )?;
     log("timing parallel ...");
     let par = time_parallel(&stage4, &model, &cfg, a.vehicles, a.seconds.min(5.0))?;
-
-    let mut fid = None;
-    let mut trade = None;
-    if a.fidelity || a.tradeoff {
-        log("fidelity reference runs ...");
-        let scenarios = fidelity_scenarios(&model)?;
-        let refc = reference_config(&cfg);
-        let reference = scenarios
-            .iter()
-            .map(|s| Ok(*s.run(&model, &refc)?.end()))
-            .collect::<Result<Vec<_>>>()?;
-        fid = Some(fidelity(&model, &cfg, &scenarios, &reference)?);
-        if a.tradeoff {
-            let mut rows = Vec::new();
-            let variants: Vec<(&str, SimConfig)> = vec![
-                ("default", cfg),
-                ("dt 10 ms", cfg.with_physics_dt(0.01)),
-                ("dt 2.5 ms", cfg.with_physics_dt(0.0025)),
-                ("2 iterations", cfg.with_solver_iterations(2)),
-                ("8 iterations", cfg.with_solver_iterations(8)),
-                (
-                    "prediction 0.02 (rapier default)",
-                    cfg.with_prediction_distance(0.02),
-                ),
-                ("chassis on the wheels' grid", {
-                    let mut c = cfg;
-                    c.terrain.chassis_cell_size = None;
-                    c
-                }),
-                ("wheels on the map's 1 cm grid", {
-                    let mut c = cfg;
-                    c.terrain.cell_size = None;
-                    c
-                }),
-                ("wheels on a 3 cm grid", {
-                    let mut c = cfg;
-                    c.terrain.cell_size = Some(0.03);
-                    c
-                }),
-                ("other terrain collider", {
-                    let mut c = cfg;
-                    c.terrain.shape = match cfg.terrain.shape {
-                        TerrainShape::HeightField => TerrainShape::TriMesh,
-                        TerrainShape::TriMesh => TerrainShape::HeightField,
-                    };
-                    c
-                }),
-            ];
-            let mut cylinder = model.clone();
-            cylinder.wheel.shape = vw_sim::WheelShape::Cylinder;
-            let cylinder_ref = scenarios
-                .iter()
-                .map(|s| Ok(*s.run(&cylinder, &refc)?.end()))
-                .collect::<Result<Vec<_>>>()?;
-            let variants = variants
-                .into_iter()
-                .map(|(n, c)| (n, c, &model, &reference, "ball"))
-                .chain([(
-                    "cylinder wheels (vs a cylinder reference)",
-                    cfg,
-                    &cylinder,
-                    &cylinder_ref,
-                    "cylinder",
-                )]);
-            for (name, c, m, r, wheel) in variants {
-                log(&format!("trade-off: {name} ..."));
-                let t = time_drive(&stage4, m, &c, a.seconds, a.repeats, "stage4")?;
-                let f = fidelity(m, &c, &scenarios, r)?;
-                rows.push(TradeoffRow {
-                    wheel: wheel.to_string(),
-                    setting: name.to_string(),
-                    physics_dt: c.physics_dt,
-                    solver_iterations: c.solver_iterations,
-                    prediction_distance: c.prediction_distance,
-                    collider: format!("{:?}", c.terrain.shape),
-                    collider_cell_m: c.terrain.cell_size,
-                    chassis_collider_cell_m: c.terrain.chassis_cell_size,
-                    stage4_steps_per_s: t.physics_steps_per_s,
-                    real_time_factor: t.real_time_factor,
-                    max_position_error_m: f.iter().map(|r| r.position_error_m).fold(0.0, f32::max),
-                    max_angle_error_deg: f.iter().map(|r| r.angle_error_deg).fold(0.0, f32::max),
-                });
-            }
-            trade = Some(rows);
-        }
-    }
-
+    let (fid, trade) = if a.fidelity || a.tradeoff {
+        let (fid, trade) = fidelity_and_tradeoff(a, &model, &cfg, &stage4, &log)?;
+        (Some(fid), trade)
+    } else {
+        (None, None)
+    };
     let report = Report {
         physics_steps_per_s: t_s4.physics_steps_per_s,
         real_time_factor: t_s4.real_time_factor,
+        reference_real_time_factor: t_ref.real_time_factor,
+        speedup: t_s4.real_time_factor / t_ref.real_time_factor,
         scaling_2_cores: par.scaling_2_cores,
         physics_dt: cfg.physics_dt,
         solver_iterations: cfg.solver_iterations,
         collider: format!("{:?}", cfg.terrain.shape),
         flat: t_flat,
         stage4: t_s4,
+        reference_stage4: t_ref,
         parallel: par,
         fidelity: fid,
         tradeoff: trade,
@@ -398,13 +333,45 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }
+    print_report(a, &cfg, &report);
+    Ok(())
+}
+
+/// The fidelity rows of `cfg` against the reference model at 1 ms, and with
+/// `--tradeoff` the speed/fidelity table.
+fn fidelity_and_tradeoff(
+    a: &SimBenchArgs,
+    model: &VehicleModel,
+    cfg: &SimConfig,
+    stage4: &Heightmap,
+    log: &dyn Fn(&str),
+) -> Result<(Vec<FidelityRow>, Option<Vec<TradeoffRow>>)> {
+    log("fidelity reference runs ...");
+    let scenarios = fidelity_scenarios(model)?;
+    let refc = reference_config(cfg);
+    let reference = scenarios
+        .iter()
+        .map(|s| Ok(*s.run(model, &refc)?.end()))
+        .collect::<Result<Vec<_>>>()?;
+    let fid = fidelity(model, cfg, &scenarios, &reference)?;
+    let trade = if a.tradeoff {
+        Some(tradeoff(
+            a, model, cfg, stage4, &scenarios, &reference, log,
+        )?)
+    } else {
+        None
+    };
+    Ok((fid, trade))
+}
+
+fn print_report(a: &SimBenchArgs, cfg: &SimConfig, report: &Report) {
     println!(
         "simulator: dt {} ms, {} solver iterations, {:?} terrain collider",
         cfg.physics_dt * 1000.0,
         cfg.solver_iterations,
         cfg.terrain.shape
     );
-    for t in [&report.flat, &report.stage4] {
+    for t in [&report.flat, &report.stage4, &report.reference_stage4] {
         println!(
             "  {:<7} one core: {:>8.0} physics steps/s per CPU-second, {:>6.1}x real time \
              ({:.0} steps/s wall; {} steps, median of {})",
@@ -416,6 +383,10 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
             a.repeats
         );
     }
+    println!(
+        "  stage4 real time, defaults / reference model: {:.2}x",
+        report.speedup
+    );
     let p = &report.parallel;
     println!(
         "  {} vehicles on stage4: 1 core {:.0} steps/s, 2 cores {:.0} steps/s, scaling {:.2}x",
@@ -464,5 +435,89 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
             );
         }
     }
-    Ok(())
+}
+
+/// Variants of `cfg`, one setting changed each, timed on stage 4 and checked against the
+/// reference runs.
+fn tradeoff(
+    a: &SimBenchArgs,
+    model: &VehicleModel,
+    cfg: &SimConfig,
+    stage4: &Heightmap,
+    scenarios: &[Scenario],
+    reference: &[vw_sim::VehicleState],
+    log: &dyn Fn(&str),
+) -> Result<Vec<TradeoffRow>> {
+    let with = |f: &dyn Fn(&mut SimConfig)| {
+        let mut c = *cfg;
+        f(&mut c);
+        c
+    };
+    let variants: Vec<(&str, SimConfig)> = vec![
+        ("default", *cfg),
+        ("reference model", SimConfig::reference()),
+        ("dt 5 ms", cfg.with_physics_dt(0.005)),
+        ("dt 20 ms", cfg.with_physics_dt(0.02)),
+        ("2 iterations", cfg.with_solver_iterations(2)),
+        ("8 iterations", cfg.with_solver_iterations(8)),
+        (
+            "prediction 0.02 (rapier default)",
+            cfg.with_prediction_distance(0.02),
+        ),
+        (
+            "wheels on a triangle mesh",
+            with(&|c| c.terrain.shape = TerrainShape::TriMesh),
+        ),
+        (
+            "chassis on an 8 cm grid",
+            with(&|c| c.terrain.chassis_cell_size = Some(0.08)),
+        ),
+        (
+            "wheels on the map's 1 cm grid",
+            with(&|c| c.terrain.cell_size = None),
+        ),
+        (
+            "wheels on a 3 cm grid",
+            with(&|c| c.terrain.cell_size = Some(0.03)),
+        ),
+    ];
+    let mut cylinder = model.clone();
+    cylinder.wheel.shape = vw_sim::WheelShape::Cylinder;
+    let cylinder_cfg = with(&|c| c.terrain.shape = TerrainShape::TriMesh);
+    let refc = reference_config(cfg);
+    let cylinder_ref = scenarios
+        .iter()
+        .map(|s| Ok(*s.run(&cylinder, &refc)?.end()))
+        .collect::<Result<Vec<_>>>()?;
+    let variants = variants
+        .into_iter()
+        .map(|(n, c)| (n, c, model, reference, "ball"))
+        .chain([(
+            "cylinder wheels on a mesh (vs a cylinder reference)",
+            cylinder_cfg,
+            &cylinder,
+            cylinder_ref.as_slice(),
+            "cylinder",
+        )]);
+    let mut rows = Vec::new();
+    for (name, c, m, r, wheel) in variants {
+        log(&format!("trade-off: {name} ..."));
+        let t = time_drive(stage4, m, &c, a.seconds, a.repeats, "stage4")?;
+        let f = fidelity(m, &c, scenarios, r)?;
+        rows.push(TradeoffRow {
+            wheel: wheel.to_string(),
+            setting: name.to_string(),
+            physics_dt: c.physics_dt,
+            solver_iterations: c.solver_iterations,
+            prediction_distance: c.prediction_distance,
+            collider: format!("{:?}", c.terrain.shape),
+            collider_cell_m: c.terrain.cell_size,
+            chassis_collider_cell_m: c.terrain.chassis_cell_size,
+            stage4_steps_per_s: t.physics_steps_per_s,
+            real_time_factor: t.real_time_factor,
+            max_position_error_m: f.iter().map(|r| r.position_error_m).fold(0.0, f32::max),
+            max_angle_error_deg: f.iter().map(|r| r.angle_error_deg).fold(0.0, f32::max),
+        });
+    }
+    Ok(rows)
 }

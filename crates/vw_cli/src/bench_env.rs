@@ -1,15 +1,18 @@
-//! `vw bench env`: environment control steps per second (physics, control, crop, reward).
+//! `vw bench env`: environment control steps per second (physics, control, crop, reward),
+//! a simulator profile (`--profile`, default `fast`) beside the reference model
+//! (`sim.profile = "reference"`, the default) in the same run.
 
 use std::path::Path;
-use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
 use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, VecEnv};
 use vw_planners::OptimisticPlanner;
+use vw_sim::{SimConfig, SimProfile};
+use vw_terrain::Heightmap;
 
-use crate::bench::thread_cpu_s;
+use crate::bench_clock::{Stopwatch, median, rss_bytes};
 
 #[derive(Debug, Args)]
 pub struct EnvBenchArgs {
@@ -28,69 +31,138 @@ pub struct EnvBenchArgs {
     /// Environments in the vector env.
     #[arg(long, default_value_t = 8)]
     envs: usize,
+    /// Simulator profile timed beside the reference model: fast or reference.
+    #[arg(long, default_value = "fast")]
+    profile: SimProfile,
+}
+
+/// One simulator configuration's figures.
+#[derive(Debug, Serialize)]
+struct EnvTiming {
+    /// Control steps per wall second, one environment on the calling thread (resets
+    /// excluded from the time and from the count).
+    steps_per_s_1env: f64,
+    /// The same per CPU-second of that thread (robust to a loaded machine).
+    steps_per_s_1env_cpu: f64,
+    /// Median wall and CPU seconds of one timing run.
+    wall_s: f64,
+    cpu_s: Option<f64>,
+    /// Episodes reset inside the timed runs (untimed), summed over the runs.
+    resets: usize,
+    /// Control steps per wall second summed over the vector env on all cores
+    /// (autoresets included: they are part of a vector step).
+    steps_per_s_vector: f64,
+    /// `steps_per_s_vector / steps_per_s_1env`.
+    scaling: f64,
+    /// Resident memory per vector-env environment (MiB): the process's growth when the
+    /// vector env is built, over its environments.
+    memory_per_env_mib: Option<f64>,
 }
 
 #[derive(Debug, Serialize)]
 struct EnvBench {
     stage: usize,
-    /// Control steps per wall second, one environment on the calling thread.
+    /// The profile timed (`--profile`).
+    profile: SimProfile,
+    /// `steps_per_s_1env` of that profile.
     env_steps_per_s_1env: f64,
-    /// The same per CPU-second of that thread (robust to a loaded machine).
-    env_steps_per_s_1env_cpu: f64,
-    /// Control steps per wall second summed over the vector env on all cores.
+    /// The same for the reference model, measured in the same run.
+    reference_env_steps_per_s_1env: f64,
+    /// `env_steps_per_s_1env / reference_env_steps_per_s_1env`.
+    speedup_1env: f64,
+    /// `steps_per_s_vector` of that profile.
     env_steps_per_s_vector: f64,
-    /// Environments in the vector env.
+    /// Simulated seconds per wall second, one environment, that profile.
+    real_time_factor_1env: f64,
     num_envs: usize,
     /// Rayon threads (cores) used by the vector env.
     threads: usize,
-    /// `env_steps_per_s_vector / env_steps_per_s_1env`.
-    scaling: f64,
-    /// Simulated seconds per wall second, one environment.
-    real_time_factor_1env: f64,
+    timing: EnvTiming,
+    reference: EnvTiming,
 }
 
 pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
-    let config = EnvConfig::stage(args.stage);
+    let config = EnvConfig {
+        sim: SimConfig::profile(args.profile),
+        ..EnvConfig::stage(args.stage)
+    };
     let terrain = config.build_terrain(assets)?;
-    let dt = f64::from(config.sim.control_dt);
-    let repeats = args.repeats.max(1);
+    let reference_config = EnvConfig {
+        sim: SimConfig::reference(),
+        ..config.clone()
+    };
+    let timing = time_config(args, &config, &terrain, assets)?;
+    let reference = time_config(args, &reference_config, &terrain, assets)?;
+    let result = EnvBench {
+        stage: args.stage,
+        profile: args.profile,
+        env_steps_per_s_1env: timing.steps_per_s_1env,
+        reference_env_steps_per_s_1env: reference.steps_per_s_1env,
+        speedup_1env: timing.steps_per_s_1env / reference.steps_per_s_1env,
+        env_steps_per_s_vector: timing.steps_per_s_vector,
+        real_time_factor_1env: timing.steps_per_s_1env * f64::from(config.sim.control_dt),
+        num_envs: args.envs,
+        threads: rayon::current_num_threads(),
+        timing,
+        reference,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        print_text(args, &result);
+    }
+    Ok(())
+}
 
+fn time_config(
+    args: &EnvBenchArgs,
+    config: &EnvConfig,
+    terrain: &Heightmap,
+    assets: &Path,
+) -> Result<EnvTiming> {
+    let repeats = args.repeats.max(1);
     // One environment, driven by the optimistic planner so the vehicle really moves.
-    let mut env = RockCrawlEnv::with_terrain(config.clone(), &terrain)?;
+    let mut env = RockCrawlEnv::with_terrain(config.clone(), terrain)?;
     let mut policy = OptimisticPlanner::default();
-    let mut wall = Vec::new();
-    let mut cpu = Vec::new();
+    let (mut wall, mut cpu, mut resets) = (Vec::new(), Vec::new(), 0);
     for r in 0..repeats {
         let (mut obs, _) = env.reset(Some(r as u64), ResetOptions::default())?;
-        let (t0, c0) = (Instant::now(), thread_cpu_s());
+        let mut watch = Stopwatch::new();
+        watch.resume();
         for _ in 0..args.steps {
             let s = env.step(policy.act(&obs)?)?;
             obs = if s.terminated || s.truncated {
-                env.reset(None, ResetOptions::default())?.0
+                watch.pause();
+                resets += 1;
+                let first = env.reset(None, ResetOptions::default())?.0;
+                watch.resume();
+                first
             } else {
                 s.obs
             };
         }
-        wall.push(t0.elapsed().as_secs_f64());
-        cpu.push(thread_cpu_s().zip(c0).map(|(a, b)| a - b));
+        watch.pause();
+        wall.push(watch.wall_s());
+        cpu.extend(watch.cpu_s());
     }
-    let one = args.steps as f64 / median(&mut wall);
-    let mut cpu_s: Vec<f64> = cpu.into_iter().flatten().collect();
-    let one_cpu = if cpu_s.is_empty() {
-        one
-    } else {
-        args.steps as f64 / median(&mut cpu_s)
-    };
+    let wall_s = median(&mut wall);
+    let cpu_s = (cpu.len() == repeats).then(|| median(&mut cpu));
+    let one = args.steps as f64 / wall_s;
 
     // The vector env on every core.
-    let mut venv = VecEnv::new(&config, args.envs, assets)?;
+    let before = rss_bytes();
+    let mut venv = VecEnv::new(config, args.envs, assets)?;
+    let memory_per_env_mib = before
+        .zip(rss_bytes())
+        .map(|(a, b)| b.saturating_sub(a) as f64 / args.envs.max(1) as f64 / 1_048_576.0);
     let mut vwall = Vec::new();
     for r in 0..repeats {
         let mut obs = venv.reset(Some(1000 + r as u64))?;
         let mut planners: Vec<OptimisticPlanner> = (0..args.envs)
             .map(|_| OptimisticPlanner::default())
             .collect();
-        let t0 = Instant::now();
+        let mut watch = Stopwatch::new();
+        watch.resume();
         for _ in 0..args.steps {
             let actions = planners
                 .iter_mut()
@@ -99,39 +171,45 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
                 .collect::<Result<Vec<_>, _>>()?;
             obs = venv.step(&actions)?.obs;
         }
-        vwall.push(t0.elapsed().as_secs_f64());
+        watch.pause();
+        vwall.push(watch.wall_s());
     }
     let vector = (args.steps * args.envs) as f64 / median(&mut vwall);
-    let result = EnvBench {
-        stage: args.stage,
-        env_steps_per_s_1env: one,
-        env_steps_per_s_1env_cpu: one_cpu,
-        env_steps_per_s_vector: vector,
-        num_envs: args.envs,
-        threads: rayon::current_num_threads(),
+    Ok(EnvTiming {
+        steps_per_s_1env: one,
+        steps_per_s_1env_cpu: cpu_s.map_or(one, |c| args.steps as f64 / c),
+        wall_s,
+        cpu_s,
+        resets,
+        steps_per_s_vector: vector,
         scaling: vector / one,
-        real_time_factor_1env: one * dt,
-    };
-    if args.json {
-        println!("{}", serde_json::to_string(&result)?);
-    } else {
-        println!(
-            "RockCrawl-v0 stage {} ({} control steps per run, median of {repeats}):",
-            args.stage, args.steps
-        );
-        println!(
-            "  1 env:      {:>8.0} env steps/s wall, {:>8.0} per CPU-second ({:.0}x real time)",
-            one, one_cpu, result.real_time_factor_1env
-        );
-        println!(
-            "  {} envs:    {:>8.0} env steps/s on {} threads (scaling {:.2}x)",
-            args.envs, vector, result.threads, result.scaling
-        );
-    }
-    Ok(())
+        memory_per_env_mib,
+    })
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+fn print_text(args: &EnvBenchArgs, r: &EnvBench) {
+    println!(
+        "RockCrawl-v0 stage {} ({} control steps per run, median of {}; resets untimed):",
+        args.stage,
+        args.steps,
+        args.repeats.max(1)
+    );
+    let name = format!("{:?}", r.profile).to_lowercase();
+    for (name, t) in [(name.as_str(), &r.timing), ("reference", &r.reference)] {
+        println!(
+            "  {name:<9} 1 env: {:>7.0} env steps/s wall, {:>7.0} per CPU-second; \
+             {} envs on {} threads: {:>7.0} env steps/s (scaling {:.2}x); {:.1} MiB per env",
+            t.steps_per_s_1env,
+            t.steps_per_s_1env_cpu,
+            r.num_envs,
+            r.threads,
+            t.steps_per_s_vector,
+            t.scaling,
+            t.memory_per_env_mib.unwrap_or(f64::NAN)
+        );
+    }
+    println!(
+        "  profile / reference, 1 env: {:.2}x ({:.0}x real time)",
+        r.speedup_1env, r.real_time_factor_1env
+    );
 }

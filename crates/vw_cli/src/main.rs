@@ -1,6 +1,7 @@
 //! `vw`: the Vertiwheel command line.
 
 mod bench;
+mod bench_clock;
 mod bench_env;
 mod bench_ppo;
 mod eval;

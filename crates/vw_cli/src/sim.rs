@@ -29,15 +29,18 @@ pub struct SimOptions {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Simulator config TOML (fields of `vw_sim::SimConfig`; missing ones default).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "profile")]
     pub config: Option<PathBuf>,
+    /// Simulator profile: reference (the default) or fast.
+    #[arg(long)]
+    pub profile: Option<vw_sim::SimProfile>,
     /// Override the physics step (s).
     #[arg(long)]
     pub physics_dt: Option<f32>,
     /// Override the solver iterations.
     #[arg(long)]
     pub solver_iterations: Option<usize>,
-    /// Override the terrain collider: heightfield or trimesh.
+    /// Override the terrain collider: heightfield, trimesh or surface.
     #[arg(long)]
     pub collider: Option<TerrainShape>,
     /// Override the terrain collider's grid spacing (m); 0 = the map's own grid.
@@ -60,7 +63,7 @@ impl SimOptions {
                     .with_context(|| format!("cannot read {}", p.display()))?;
                 toml::from_str(&text).with_context(|| format!("cannot parse {}", p.display()))?
             }
-            None => SimConfig::default(),
+            None => SimConfig::profile(self.profile.unwrap_or_default()),
         };
         if let Some(dt) = self.physics_dt {
             cfg.physics_dt = dt;

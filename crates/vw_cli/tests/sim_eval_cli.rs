@@ -132,7 +132,12 @@ fn benchmarks_print_one_json_object_with_the_documented_keys() {
         "2",
     ])))
     .unwrap();
-    for key in ["env_steps_per_s_1env", "env_steps_per_s_vector"] {
+    for key in [
+        "env_steps_per_s_1env",
+        "reference_env_steps_per_s_1env",
+        "speedup_1env",
+        "env_steps_per_s_vector",
+    ] {
         assert!(env[key].as_f64().unwrap() > 0.0, "{key}");
     }
     let sim: serde_json::Value = serde_json::from_str(&ok(&vw(&[
@@ -147,7 +152,13 @@ fn benchmarks_print_one_json_object_with_the_documented_keys() {
         "2",
     ])))
     .unwrap();
-    for key in ["physics_steps_per_s", "real_time_factor", "scaling_2_cores"] {
+    for key in [
+        "physics_steps_per_s",
+        "real_time_factor",
+        "reference_real_time_factor",
+        "speedup",
+        "scaling_2_cores",
+    ] {
         assert!(sim[key].as_f64().unwrap() > 0.0, "{key}");
     }
 }

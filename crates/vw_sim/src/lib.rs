@@ -12,6 +12,7 @@
 //!
 //! Frame: x forward, y left, z up; metres, kilograms, seconds, radians.
 
+mod config;
 pub mod controller;
 mod error;
 mod fault;
@@ -19,16 +20,21 @@ pub mod scenario;
 mod script;
 mod sim;
 mod state;
+mod surface;
+mod surface_dispatcher;
 mod terrain_collider;
 mod vehicle;
 mod vehicle_model;
 
+pub use config::{SimConfig, SimProfile};
 pub use controller::{ControllerConfig, SpeedController, SpeedPidConfig, SteeringServo};
 pub use error::{Result, SimError};
 pub use fault::{FaultConfig, SimFault};
 pub use script::{CommandScript, Segment};
-pub use sim::{SimConfig, Simulator};
+pub use sim::Simulator;
 pub use state::{DriveCommand, VehicleState};
+pub use surface::TerrainSurface;
+pub use surface_dispatcher::SurfaceDispatcher;
 pub use terrain_collider::{TerrainColliderConfig, TerrainShape};
 pub use vehicle_model::{
     AxleModel, ChassisModel, Corner, DriveModel, GeometryModel, STANDARD_GRAVITY, SteeringModel,

@@ -5,9 +5,10 @@ use std::time::Instant;
 
 use vw_terrain::{Heightmap, Pose2};
 
+use crate::config::SimConfig;
 use crate::error::{Result, SimError};
 use crate::script::CommandScript;
-use crate::sim::{SimConfig, Simulator};
+use crate::sim::Simulator;
 use crate::state::VehicleState;
 use crate::vehicle_model::VehicleModel;
 

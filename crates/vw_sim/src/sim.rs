@@ -2,207 +2,19 @@
 //! slower control rate.
 
 use rapier3d::glamx::EulerRot;
+use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::prelude::*;
-use serde::{Deserialize, Serialize};
 use vw_terrain::{Heightmap, Pose2};
 
-use crate::controller::{ControllerConfig, SpeedController, SteeringServo};
+use crate::config::SimConfig;
+use crate::controller::{SpeedController, SteeringServo};
 use crate::error::{Result, SimError};
-use crate::fault::{FaultConfig, SimFault};
+use crate::fault::SimFault;
 use crate::state::{DriveCommand, VehicleState};
-use crate::terrain_collider::TerrainColliderConfig;
+use crate::surface_dispatcher::SurfaceDispatcher;
+use crate::terrain_collider::TerrainShape;
 use crate::vehicle::{Vehicle, kinematics};
 use crate::vehicle_model::{Corner, VehicleModel};
-
-/// Simulator settings. Every field has a documented default (see [`SimConfig::default`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SimConfig {
-    /// Physics step (s); default 0.005 (200 Hz).
-    pub physics_dt: f32,
-    /// Control step (s), a whole multiple of `physics_dt`; default 0.1 (10 Hz).
-    pub control_dt: f32,
-    /// Solver iterations (rapier substeps) per physics step; default 4 (rapier's default).
-    pub solver_iterations: usize,
-    /// Projected Gauss-Seidel sweeps inside each solver iteration; default 1.
-    pub pgs_iterations: usize,
-    /// rapier's `normalized_prediction_distance` (m); default 0.002. rapier's own
-    /// default (0.02) makes a ball wheel touch ~25 heightfield triangles at once and
-    /// halves the speed for no change in behaviour.
-    pub prediction_distance: f32,
-    /// rapier's contact recycling (reuse contacts of pairs that barely moved); default true.
-    pub contact_recycling: bool,
-    /// rapier's joint warm-starting (better convergence of the joint chain); default true.
-    pub warmstart_joints: bool,
-    /// Gravity (m/s^2, along -z); default 9.81.
-    pub gravity: f32,
-    /// Terrain collider.
-    pub terrain: TerrainColliderConfig,
-    /// Low-level controller gains.
-    pub controller: ControllerConfig,
-    /// Fault thresholds.
-    pub fault: FaultConfig,
-    /// Time the vehicle settles, braked, after a spawn (s); not counted in `time`;
-    /// default 0.5.
-    pub settle_time: f32,
-    /// Gap left under the wheels and chassis when spawning (m); default 0.005.
-    pub spawn_clearance: f32,
-    /// Tilt (deg) beyond which the vehicle counts as flipped; default 90.
-    pub flip_tilt_deg: f32,
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        Self {
-            physics_dt: 0.005,
-            control_dt: 0.1,
-            solver_iterations: 4,
-            pgs_iterations: 1,
-            prediction_distance: 0.002,
-            contact_recycling: true,
-            warmstart_joints: true,
-            gravity: 9.81,
-            terrain: TerrainColliderConfig::default(),
-            controller: ControllerConfig::default(),
-            fault: FaultConfig::default(),
-            settle_time: 0.5,
-            spawn_clearance: 0.005,
-            flip_tilt_deg: 90.0,
-        }
-    }
-}
-
-fn bad_config(field: &str, value: f64, reason: &str) -> SimError {
-    SimError::InvalidConfig {
-        field: field.to_string(),
-        value,
-        reason: reason.to_string(),
-    }
-}
-
-impl SimConfig {
-    /// Sets the physics step (s).
-    #[must_use]
-    pub fn with_physics_dt(mut self, dt: f32) -> Self {
-        self.physics_dt = dt;
-        self
-    }
-
-    /// Sets the solver iterations.
-    #[must_use]
-    pub fn with_solver_iterations(mut self, n: usize) -> Self {
-        self.solver_iterations = n;
-        self
-    }
-
-    /// Sets the prediction distance (m).
-    #[must_use]
-    pub fn with_prediction_distance(mut self, d: f32) -> Self {
-        self.prediction_distance = d;
-        self
-    }
-
-    /// Sets the terrain collider settings.
-    #[must_use]
-    pub fn with_terrain(mut self, terrain: TerrainColliderConfig) -> Self {
-        self.terrain = terrain;
-        self
-    }
-
-    /// Physics steps per control step.
-    pub fn substeps(&self) -> usize {
-        (f64::from(self.control_dt) / f64::from(self.physics_dt)).round() as usize
-    }
-
-    /// Checks every field.
-    pub fn validate(&self) -> Result<()> {
-        let dt = self.physics_dt;
-        if !(dt.is_finite() && dt > 0.0 && dt <= 0.05) {
-            return Err(bad_config(
-                "physics_dt",
-                f64::from(dt),
-                "must be in (0, 0.05] s",
-            ));
-        }
-        let c = self.control_dt;
-        if !(c.is_finite() && c >= dt) {
-            return Err(bad_config(
-                "control_dt",
-                f64::from(c),
-                "must be finite and >= physics_dt",
-            ));
-        }
-        let ratio = f64::from(c) / f64::from(dt);
-        if (ratio - ratio.round()).abs() > 1e-3 {
-            return Err(bad_config(
-                "control_dt",
-                f64::from(c),
-                "must be a whole multiple of physics_dt",
-            ));
-        }
-        if !(1..=200).contains(&self.solver_iterations) {
-            return Err(bad_config(
-                "solver_iterations",
-                self.solver_iterations as f64,
-                "must be in 1..=200",
-            ));
-        }
-        if !(1..=50).contains(&self.pgs_iterations) {
-            return Err(bad_config(
-                "pgs_iterations",
-                self.pgs_iterations as f64,
-                "must be in 1..=50",
-            ));
-        }
-        let p = self.prediction_distance;
-        if !(p.is_finite() && p > 0.0 && p <= 0.1) {
-            return Err(bad_config(
-                "prediction_distance",
-                f64::from(p),
-                "must be in (0, 0.1] m",
-            ));
-        }
-        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
-            return Err(bad_config(
-                "gravity",
-                f64::from(self.gravity),
-                "must be finite and >= 0",
-            ));
-        }
-        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
-            return Err(bad_config(
-                "settle_time",
-                f64::from(self.settle_time),
-                "must be >= 0",
-            ));
-        }
-        if !(self.spawn_clearance.is_finite() && self.spawn_clearance >= 0.0) {
-            return Err(bad_config(
-                "spawn_clearance",
-                f64::from(self.spawn_clearance),
-                "must be >= 0",
-            ));
-        }
-        if !(self.flip_tilt_deg.is_finite() && self.flip_tilt_deg > 0.0) {
-            return Err(bad_config(
-                "flip_tilt_deg",
-                f64::from(self.flip_tilt_deg),
-                "must be > 0",
-            ));
-        }
-        let f = &self.fault;
-        for (name, v) in [
-            ("fault.max_linear_speed", f.max_linear_speed),
-            ("fault.max_angular_speed", f.max_angular_speed),
-            ("fault.max_position", f.max_position),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad_config(name, f64::from(v), "must be finite and > 0"));
-            }
-        }
-        Ok(())
-    }
-}
 
 /// One vehicle on one terrain.
 ///
@@ -342,6 +154,14 @@ impl Simulator {
         p.normalized_prediction_distance = self.config.prediction_distance;
         p.contact_recycling = self.config.contact_recycling;
         p.warmstart_joints = self.config.warmstart_joints;
+        if self.config.terrain.shape == TerrainShape::Surface {
+            world
+                .narrow_phase
+                .set_query_dispatcher(QueryDispatcher::chain(
+                    SurfaceDispatcher,
+                    rapier3d::parry::query::DefaultQueryDispatcher,
+                ));
+        }
         self.terrain_collider = Some(world.colliders.insert(self.terrain_template.clone()));
         if let Some(c) = &self.chassis_terrain_template {
             world.colliders.insert(c.clone());

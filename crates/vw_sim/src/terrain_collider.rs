@@ -6,11 +6,14 @@
 //! its BVH prunes far better under the wide chassis box). `vw bench sim --tradeoff`
 //! measures both (see `docs/BENCHMARKS.md`).
 
+use std::sync::Arc;
+
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 use vw_terrain::Heightmap;
 
 use crate::error::{Result, SimError};
+use crate::surface::TerrainSurface;
 
 /// Terrain collider representation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -23,6 +26,11 @@ pub enum TerrainShape {
     /// stage-4 course, see `docs/BENCHMARKS.md`).
     #[default]
     TriMesh,
+    /// The same triangles as [`TerrainShape::TriMesh`], with the wheels' (ball) contacts
+    /// computed on the grid by our own narrow phase ([`crate::surface`]) instead of
+    /// parry's mesh queries. Wheels only: the chassis box keeps a triangle-mesh copy
+    /// (`chassis_cell_size` must be set).
+    Surface,
 }
 
 impl std::str::FromStr for TerrainShape {
@@ -31,8 +39,9 @@ impl std::str::FromStr for TerrainShape {
         match s {
             "heightfield" | "height_field" => Ok(Self::HeightField),
             "trimesh" | "tri_mesh" => Ok(Self::TriMesh),
+            "surface" => Ok(Self::Surface),
             other => Err(format!(
-                "unknown terrain shape {other:?} (heightfield, trimesh)"
+                "unknown terrain shape {other:?} (heightfield, trimesh, surface)"
             )),
         }
     }
@@ -108,6 +117,13 @@ impl TerrainColliderConfig {
                 reason: "must be in [0, 1]".into(),
             });
         }
+        if self.shape == TerrainShape::Surface && self.chassis_cell_size.is_none() {
+            return Err(SimError::InvalidConfig {
+                field: "terrain.chassis_cell_size".into(),
+                value: f64::NAN,
+                reason: "must be set with shape = \"surface\" (the chassis box collides with a mesh copy)".into(),
+            });
+        }
         let filter = if self.chassis_cell_size.is_some() {
             G_WHEELS
         } else {
@@ -126,13 +142,18 @@ impl TerrainColliderConfig {
         let Some(cell) = self.chassis_cell_size else {
             return Ok(None);
         };
-        self.collider(
-            map,
-            Some(cell),
-            "terrain.chassis_cell_size",
-            InteractionGroups::new(G_CHASSIS_TERRAIN, G_CHASSIS, InteractionTestMode::And),
-        )
-        .map(Some)
+        let shape = match self.shape {
+            TerrainShape::Surface => TerrainShape::TriMesh,
+            other => other,
+        };
+        Self { shape, ..*self }
+            .collider(
+                map,
+                Some(cell),
+                "terrain.chassis_cell_size",
+                InteractionGroups::new(G_CHASSIS_TERRAIN, G_CHASSIS, InteractionTestMode::And),
+            )
+            .map(Some)
     }
 
     fn collider(
@@ -147,6 +168,9 @@ impl TerrainColliderConfig {
         let builder = match self.shape {
             TerrainShape::HeightField => heightfield(map),
             TerrainShape::TriMesh => trimesh(map)?,
+            TerrainShape::Surface => {
+                ColliderBuilder::new(SharedShape(Arc::new(TerrainSurface::new(map))))
+            }
         };
         Ok(builder
             .friction(self.friction)

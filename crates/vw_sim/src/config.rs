@@ -1,0 +1,353 @@
+//! The simulator's settings, with the two profiles they can start from.
+
+use serde::{Deserialize, Serialize};
+
+use crate::controller::ControllerConfig;
+use crate::error::{Result, SimError};
+use crate::fault::FaultConfig;
+use crate::terrain_collider::{TerrainColliderConfig, TerrainShape};
+
+/// Which set of defaults a config starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimProfile {
+    /// [`SimConfig::reference`], the default: 5 ms steps, wheels and chassis against
+    /// triangle meshes; the model every committed result was measured on.
+    #[default]
+    Reference,
+    /// [`SimConfig::fast`]: 10 ms steps of 8 solver substeps, the wheels' contacts
+    /// computed on the grid ([`TerrainShape::Surface`]), the chassis on an 8 cm copy;
+    /// about 2.8x the reference's real-time factor and within 2 cm / 2 deg of it on the
+    /// fidelity drives (docs/BENCHMARKS.md). Not the default: the speed issue's targets
+    /// are not met, so every result stays on the reference.
+    Fast,
+}
+
+impl std::str::FromStr for SimProfile {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s {
+            "reference" => Ok(Self::Reference),
+            "fast" => Ok(Self::Fast),
+            other => Err(format!(
+                "unknown simulator profile {other:?} (reference, fast)"
+            )),
+        }
+    }
+}
+
+/// Simulator settings. Every field has a documented default (see [`SimConfig::default`]).
+///
+/// In TOML, `profile` picks the defaults the other keys override (`profile =
+/// "reference"` alone is the reference model); tables merge key by key.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(remote = "Self", default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// The defaults this config started from; default [`SimProfile::Reference`].
+    pub profile: SimProfile,
+    /// Physics step (s); default 0.005 (200 Hz; the fast profile: 0.01).
+    pub physics_dt: f32,
+    /// Control step (s), a whole multiple of `physics_dt`; default 0.1 (10 Hz).
+    pub control_dt: f32,
+    /// Solver iterations (rapier substeps) per physics step; default 4 (rapier's default).
+    pub solver_iterations: usize,
+    /// Projected Gauss-Seidel sweeps inside each solver iteration; default 1.
+    pub pgs_iterations: usize,
+    /// rapier's `normalized_prediction_distance` (m); default 0.002. rapier's own
+    /// default (0.02) makes a ball wheel touch ~25 heightfield triangles at once and
+    /// halves the speed for no change in behaviour.
+    pub prediction_distance: f32,
+    /// rapier's contact recycling (reuse contacts of pairs that barely moved); default true.
+    pub contact_recycling: bool,
+    /// rapier's joint warm-starting (better convergence of the joint chain); default true.
+    pub warmstart_joints: bool,
+    /// Gravity (m/s^2, along -z); default 9.81.
+    pub gravity: f32,
+    /// Terrain collider; default [`TerrainColliderConfig::default`] (the fast profile:
+    /// the wheels on [`TerrainShape::Surface`]).
+    pub terrain: TerrainColliderConfig,
+    /// Low-level controller gains.
+    pub controller: ControllerConfig,
+    /// Fault thresholds.
+    pub fault: FaultConfig,
+    /// Time the vehicle settles, braked, after a spawn (s); not counted in `time`;
+    /// default 0.5.
+    pub settle_time: f32,
+    /// Gap left under the wheels and chassis when spawning (m); default 0.005.
+    pub spawn_clearance: f32,
+    /// Tilt (deg) beyond which the vehicle counts as flipped; default 90.
+    pub flip_tilt_deg: f32,
+}
+
+impl Default for SimConfig {
+    /// [`SimConfig::reference`].
+    fn default() -> Self {
+        Self::reference()
+    }
+}
+
+impl Serialize for SimConfig {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        SimConfig::serialize(self, s)
+    }
+}
+
+impl<'de> Deserialize<'de> for SimConfig {
+    /// The profile's defaults, overridden key by key (nested tables merged) by the given
+    /// ones; unknown keys are errors.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut given = toml::Table::deserialize(d)?;
+        let profile = match given.remove("profile") {
+            Some(v) => SimProfile::deserialize(v).map_err(D::Error::custom)?,
+            None => SimProfile::default(),
+        };
+        let base = Self::profile(profile);
+        let mut merged = toml::Table::try_from(base).map_err(D::Error::custom)?;
+        merge(&mut merged, given);
+        SimConfig::deserialize(toml::Value::Table(merged)).map_err(D::Error::custom)
+    }
+}
+
+/// `over`'s keys replace `base`'s, tables merged recursively.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+impl SimConfig {
+    /// The defaults of `profile`.
+    pub fn profile(profile: SimProfile) -> Self {
+        match profile {
+            SimProfile::Reference => Self::reference(),
+            SimProfile::Fast => Self::fast(),
+        }
+    }
+
+    /// The fast profile (`profile = "fast"`): the reference with 10 ms physics steps of
+    /// 8 solver iterations (the reference's 1.25 ms substep: with 4, the 2.5 ms substeps
+    /// climb rocks more easily and the baselines' stage-4 successes rise by 5-10 of 100),
+    /// the wheels' contacts on the grid ([`TerrainShape::Surface`]) and the chassis box on
+    /// an 8 cm mesh copy (the 4 cm copy is most of what is left of the contact cost).
+    pub fn fast() -> Self {
+        Self {
+            profile: SimProfile::Fast,
+            physics_dt: 0.01,
+            solver_iterations: 8,
+            terrain: TerrainColliderConfig {
+                shape: TerrainShape::Surface,
+                chassis_cell_size: Some(0.08),
+                ..TerrainColliderConfig::default()
+            },
+            ..Self::reference()
+        }
+    }
+
+    /// The reference model and default (`profile = "reference"`): 5 ms step, 4 solver
+    /// iterations, wheels and chassis against triangle meshes of 2 cm and 4 cm; the
+    /// fidelity benchmark's reference (at a 1 ms step and 16 iterations).
+    pub fn reference() -> Self {
+        Self {
+            profile: SimProfile::Reference,
+            physics_dt: 0.005,
+            control_dt: 0.1,
+            solver_iterations: 4,
+            pgs_iterations: 1,
+            prediction_distance: 0.002,
+            contact_recycling: true,
+            warmstart_joints: true,
+            gravity: 9.81,
+            terrain: TerrainColliderConfig::default(),
+            controller: ControllerConfig::default(),
+            fault: FaultConfig::default(),
+            settle_time: 0.5,
+            spawn_clearance: 0.005,
+            flip_tilt_deg: 90.0,
+        }
+    }
+}
+
+fn bad_config(field: &str, value: f64, reason: &str) -> SimError {
+    SimError::InvalidConfig {
+        field: field.to_string(),
+        value,
+        reason: reason.to_string(),
+    }
+}
+
+impl SimConfig {
+    /// Sets the physics step (s).
+    #[must_use]
+    pub fn with_physics_dt(mut self, dt: f32) -> Self {
+        self.physics_dt = dt;
+        self
+    }
+
+    /// Sets the solver iterations.
+    #[must_use]
+    pub fn with_solver_iterations(mut self, n: usize) -> Self {
+        self.solver_iterations = n;
+        self
+    }
+
+    /// Sets the prediction distance (m).
+    #[must_use]
+    pub fn with_prediction_distance(mut self, d: f32) -> Self {
+        self.prediction_distance = d;
+        self
+    }
+
+    /// Sets the terrain collider settings.
+    #[must_use]
+    pub fn with_terrain(mut self, terrain: TerrainColliderConfig) -> Self {
+        self.terrain = terrain;
+        self
+    }
+
+    /// Physics steps per control step.
+    pub fn substeps(&self) -> usize {
+        (f64::from(self.control_dt) / f64::from(self.physics_dt)).round() as usize
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        let dt = self.physics_dt;
+        if !(dt.is_finite() && dt > 0.0 && dt <= 0.05) {
+            return Err(bad_config(
+                "physics_dt",
+                f64::from(dt),
+                "must be in (0, 0.05] s",
+            ));
+        }
+        let c = self.control_dt;
+        if !(c.is_finite() && c >= dt) {
+            return Err(bad_config(
+                "control_dt",
+                f64::from(c),
+                "must be finite and >= physics_dt",
+            ));
+        }
+        let ratio = f64::from(c) / f64::from(dt);
+        if (ratio - ratio.round()).abs() > 1e-3 {
+            return Err(bad_config(
+                "control_dt",
+                f64::from(c),
+                "must be a whole multiple of physics_dt",
+            ));
+        }
+        if !(1..=200).contains(&self.solver_iterations) {
+            return Err(bad_config(
+                "solver_iterations",
+                self.solver_iterations as f64,
+                "must be in 1..=200",
+            ));
+        }
+        if !(1..=50).contains(&self.pgs_iterations) {
+            return Err(bad_config(
+                "pgs_iterations",
+                self.pgs_iterations as f64,
+                "must be in 1..=50",
+            ));
+        }
+        let p = self.prediction_distance;
+        if !(p.is_finite() && p > 0.0 && p <= 0.1) {
+            return Err(bad_config(
+                "prediction_distance",
+                f64::from(p),
+                "must be in (0, 0.1] m",
+            ));
+        }
+        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
+            return Err(bad_config(
+                "gravity",
+                f64::from(self.gravity),
+                "must be finite and >= 0",
+            ));
+        }
+        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
+            return Err(bad_config(
+                "settle_time",
+                f64::from(self.settle_time),
+                "must be >= 0",
+            ));
+        }
+        if !(self.spawn_clearance.is_finite() && self.spawn_clearance >= 0.0) {
+            return Err(bad_config(
+                "spawn_clearance",
+                f64::from(self.spawn_clearance),
+                "must be >= 0",
+            ));
+        }
+        if !(self.flip_tilt_deg.is_finite() && self.flip_tilt_deg > 0.0) {
+            return Err(bad_config(
+                "flip_tilt_deg",
+                f64::from(self.flip_tilt_deg),
+                "must be > 0",
+            ));
+        }
+        let f = &self.fault;
+        for (name, v) in [
+            ("fault.max_linear_speed", f.max_linear_speed),
+            ("fault.max_angular_speed", f.max_angular_speed),
+            ("fault.max_position", f.max_position),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad_config(name, f64::from(v), "must be finite and > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> std::result::Result<SimConfig, toml::de::Error> {
+        toml::from_str(text)
+    }
+
+    #[test]
+    fn a_profile_sets_the_defaults_that_keys_then_override() {
+        assert_eq!(parse("").unwrap(), SimConfig::default());
+        assert_eq!(SimConfig::default(), SimConfig::reference());
+        assert_eq!(parse("profile = \"fast\"").unwrap(), SimConfig::fast());
+        let text = "profile = \"fast\"\nsolver_iterations = 6\n[terrain]\nfriction = 0.8";
+        let c = parse(text).unwrap();
+        assert_eq!(c.solver_iterations, 6);
+        assert_eq!(
+            c.terrain.chassis_cell_size,
+            Some(0.08),
+            "the profile's, merged"
+        );
+        assert_eq!(c.physics_dt, 0.01, "the profile's step, not the default's");
+        assert_eq!(
+            c.terrain.shape,
+            TerrainShape::Surface,
+            "nested tables merge"
+        );
+        assert_eq!(c.terrain.friction, 0.8);
+        let d = parse("[terrain]\nfriction = 0.8").unwrap();
+        assert_eq!(d.terrain.shape, TerrainShape::TriMesh);
+        for c in [SimConfig::default(), SimConfig::fast(), c] {
+            let text = toml::to_string(&c).unwrap();
+            assert_eq!(parse(&text).unwrap(), c, "{text}");
+        }
+    }
+
+    #[test]
+    fn unknown_keys_and_profiles_are_errors() {
+        let e = parse("physics_td = 0.01").unwrap_err().to_string();
+        assert!(e.contains("physics_td"), "{e}");
+        let e = parse("profile = \"fastest\"").unwrap_err().to_string();
+        assert!(e.contains("fastest"), "{e}");
+        let e = parse("[terrain]\nfrict = 1.0").unwrap_err().to_string();
+        assert!(e.contains("frict"), "{e}");
+    }
+}
