@@ -38,7 +38,8 @@ struct PpoBench {
     /// Median over iterations of rollout env steps per second (all cores; env, encoder
     /// and policy).
     rollout_steps_per_s: f64,
-    /// The same with the reference simulator (`sim.profile = "reference"`), same run.
+    /// The same with the reference simulator (`sim.profile = "reference"`) and the
+    /// encoder on its burn reference path, same run.
     reference_rollout_steps_per_s: f64,
     /// `rollout_steps_per_s / reference_rollout_steps_per_s`.
     rollout_speedup: f64,
@@ -137,18 +138,21 @@ struct TrainTiming {
     update_fraction: f64,
 }
 
-/// Times `iterations` PPO iterations of `config` in a fresh run directory under `dir`.
+/// Times `iterations` PPO iterations of `config` in a fresh run directory under `dir`,
+/// the encoder on its burn reference path with `reference_encoder`.
 fn time_training(
     mut config: TrainConfig,
     iterations: usize,
     assets: &Path,
     dir: &Path,
+    reference_encoder: bool,
 ) -> Result<TrainTiming> {
     config.warm_start.samples = 0;
     let batch = config.ppo.batch_size();
     config.total_steps = (batch * iterations) as u64;
     config.checkpoint_every = iterations;
     let mut trainer = Trainer::new(config, assets, dir)?;
+    trainer.encoder().use_reference_path(reference_encoder);
     let (mut rollout, mut update, mut total, mut frac) = (vec![], vec![], vec![], vec![]);
     let mut epochs_run = vec![];
     for _ in 0..iterations {
@@ -178,8 +182,8 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
     let epochs = config.ppo.update_epochs;
     let mut reference_config = config.clone();
     reference_config.env.sim = vw_sim::SimConfig::reference();
-    let timing = time_training(config, iterations, assets, &dir)?;
-    let reference = time_training(reference_config, iterations, assets, &dir.join("reference"))?;
+    let timing = time_training(config, iterations, assets, &dir, false)?;
+    let reference = time_training(reference_config, iterations, assets, &dir.join("reference"), true)?;
 
     // Decision latency on one core: the bundled policy if there is one, else the
     // just-trained network (same architecture, same cost).
@@ -220,7 +224,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
             b.iterations, b.batch, b.update_epochs
         );
         println!(
-            "  rollout            {:>9.0} env steps/s (all cores); reference simulator {:.0} ({:.2}x)",
+            "  rollout            {:>9.0} env steps/s (all cores); reference (simulator and encoder) {:.0} ({:.2}x)",
             b.rollout_steps_per_s, b.reference_rollout_steps_per_s, b.rollout_speedup
         );
         println!(

@@ -333,6 +333,12 @@ impl Trainer {
         &self.config
     }
 
+    /// The frozen encoder the policy's features come from (benchmarks switch its path).
+    pub fn encoder(&self) -> &FrozenEncoder {
+        self.features.encoder()
+    }
+
+
     /// The state (log, curriculum, statistics).
     pub fn state(&self) -> &TrainerState {
         &self.state

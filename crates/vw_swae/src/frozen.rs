@@ -1,6 +1,7 @@
 //! The frozen encoder RL uses: crops in, standardised latent vectors out, no autodiff.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use burn::tensor::Device;
@@ -32,9 +33,18 @@ pub struct FrozenEncoder {
     inv_std: Vec<f32>,
     norm: LatentNorm,
     device: Device,
+    /// `encode_batch` runs the burn reference instead of the fast kernel (benchmarks).
+    reference: AtomicBool,
 }
 
 impl FrozenEncoder {
+    /// Makes [`encode_batch`](Self::encode_batch) run the burn reference path (`true`)
+    /// or the fast kernel (`false`, the default): the benchmarks time whole pipelines
+    /// with either.
+    pub fn use_reference_path(&self, on: bool) {
+        self.reference.store(on, Ordering::Relaxed);
+    }
+
     /// Loads the encoder of a checkpoint directory on the default (CPU) device.
     pub fn load(dir: impl AsRef<Path>) -> Result<Self> {
         Self::load_on(dir, &Device::default())
@@ -89,6 +99,7 @@ impl FrozenEncoder {
             norm,
             model,
             device,
+            reference: AtomicBool::new(false),
         })
     }
 
@@ -127,6 +138,9 @@ impl FrozenEncoder {
 
     /// Like [`encode_batch`](Self::encode_batch), into `out` (`batch * latent` values).
     pub fn encode_batch_into(&self, crops: &[f32], batch: usize, out: &mut [f32]) -> Result<()> {
+        if self.reference.load(Ordering::Relaxed) {
+            return self.encode_batch_reference_into(crops, batch, out);
+        }
         self.check(crops, batch, out)?;
         self.fast.encode_raw_into(crops, batch, out, None);
         self.standardise(out);
