@@ -183,7 +183,13 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
     let mut reference_config = config.clone();
     reference_config.env.sim = vw_sim::SimConfig::reference();
     let timing = time_training(config, iterations, assets, &dir, false)?;
-    let reference = time_training(reference_config, iterations, assets, &dir.join("reference"), true)?;
+    let reference = time_training(
+        reference_config,
+        iterations,
+        assets,
+        &dir.join("reference"),
+        true,
+    )?;
 
     // Decision latency on one core: the bundled policy if there is one, else the
     // just-trained network (same architecture, same cost).

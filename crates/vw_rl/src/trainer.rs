@@ -338,7 +338,6 @@ impl Trainer {
         self.features.encoder()
     }
 
-
     /// The state (log, curriculum, statistics).
     pub fn state(&self) -> &TrainerState {
         &self.state
