@@ -21,7 +21,7 @@ fn bundled() -> PathBuf {
 
 /// One input in eight keeps its stored sums.
 fn keep_sums(parts: &[Vec<u8>]) -> bool {
-    fnv1a64(&parts.concat()) % 8 == 0
+    fnv1a64(&parts.concat()).is_multiple_of(8)
 }
 
 fn load_dataset(bytes: &[u8]) -> Result<(), vw_swae::SwaeError> {
