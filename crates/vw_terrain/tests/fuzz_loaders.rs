@@ -19,7 +19,7 @@ fn geometry() -> ImageGeometry {
     }
 }
 
-fn encode(img: image::DynamicImage, format: image::ImageFormat) -> Vec<u8> {
+fn encode(img: &image::DynamicImage, format: image::ImageFormat) -> Vec<u8> {
     let mut bytes = Vec::new();
     img.write_to(&mut Cursor::new(&mut bytes), format).unwrap();
     bytes
@@ -33,10 +33,10 @@ fn image_seeds() -> Vec<Vec<u8>> {
     });
     let rgb = image::RgbImage::from_fn(5, 4, |x, y| image::Rgb([x as u8 * 50, y as u8 * 60, 7]));
     vec![
-        encode(gray.clone().into(), image::ImageFormat::Bmp),
-        encode(gray.into(), image::ImageFormat::Png),
-        encode(deep.into(), image::ImageFormat::Png),
-        encode(rgb.into(), image::ImageFormat::Png),
+        encode(&gray.clone().into(), image::ImageFormat::Bmp),
+        encode(&gray.into(), image::ImageFormat::Png),
+        encode(&deep.into(), image::ImageFormat::Png),
+        encode(&rgb.into(), image::ImageFormat::Png),
     ]
 }
 
@@ -63,8 +63,8 @@ fn scan_seeds() -> Vec<Vec<u8>> {
     let raw: Vec<u8> = img.pixels().iter().map(|&p| p as u8).collect();
     let luma = image::GrayImage::from_raw(40, 30, raw).unwrap();
     vec![
-        encode(luma.clone().into(), image::ImageFormat::Bmp),
-        encode(luma.into(), image::ImageFormat::Png),
+        encode(&luma.clone().into(), image::ImageFormat::Bmp),
+        encode(&luma.into(), image::ImageFormat::Png),
     ]
 }
 
