@@ -208,9 +208,9 @@ impl Fuzz {
         let finished = AtomicBool::new(false);
         std::thread::scope(|scope| {
             scope.spawn(|| self.watchdog(&current, &finished, seed));
-            let stats = self.cases(seed, &current, &mut target);
-            finished.store(true, Ordering::Relaxed);
-            stats
+            // Set on the way out, panics included: the scope waits for the watchdog.
+            let _done = Done(&finished);
+            self.cases(seed, &current, &mut target)
         })
     }
 
@@ -378,6 +378,15 @@ fn install_quiet_hook() {
             }
         }));
     });
+}
+
+/// Tells the watchdog to stop when dropped.
+struct Done<'a>(&'a AtomicBool);
+
+impl Drop for Done<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
 }
 
 /// The input being run, for the watchdog.
