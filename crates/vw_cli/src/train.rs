@@ -132,7 +132,9 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
             );
             bar.suspend(|| println!("{line}"));
         }
-        let Some(r) = state.log.last() else { return };
+        let Some(r) = state.log.last() else {
+            return Ok(());
+        };
         bar.set_position(r.iteration as u64);
         bar.set_message(format!(
             "stage {} (w {:.2})  success {}  return {}  {:.0} steps/s",
@@ -143,8 +145,10 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
             r.episodic_return.map_or("-".into(), |v| format!("{v:.0}")),
             r.sps
         ));
-        // The CSV is rewritten every iteration so a killed run keeps its log.
-        let _ = std::fs::write(&log_path, IterationRecord::csv(&state.log));
+        // The CSV is rewritten every iteration so a killed run keeps its log; a failed
+        // write stops the run (the checkpoint of this iteration is already written).
+        std::fs::write(&log_path, IterationRecord::csv(&state.log))
+            .map_err(|e| format!("writing {}: {e}", log_path.display()).into())
     })?;
     bar.finish_and_clear();
     let state = trainer.state();

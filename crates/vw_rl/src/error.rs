@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+/// What an iteration hook may fail with.
+pub type HookError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Everything that can go wrong while training or running a policy.
 #[derive(Debug, thiserror::Error)]
 pub enum RlError {
@@ -20,6 +23,15 @@ pub enum RlError {
     /// The action prior's controller could not act.
     #[error(transparent)]
     Prior(#[from] vw_env::PolicyError),
+    /// The caller's per-iteration hook failed (writing the log, say); the run stops
+    /// there, its last checkpoint intact.
+    #[error("after iteration {iteration}: {source}")]
+    Hook {
+        /// The iteration just done.
+        iteration: usize,
+        /// What the hook returned.
+        source: HookError,
+    },
     /// A config value is out of range.
     #[error("invalid config `{field}` = {value}: {reason}")]
     Config {

@@ -37,7 +37,7 @@ pub use config::{
     CurriculumConfig, CurriculumMode, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig,
 };
 pub use curriculum::CurriculumState;
-pub use error::{Result, RlError};
+pub use error::{HookError, Result, RlError};
 pub use record::IterationRecord;
 pub use trainer::{
     BEST_DIR, Trainer, TrainerState, VALIDATED_DIR, Validation, best_per_stage, validated_dir,

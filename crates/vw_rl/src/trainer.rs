@@ -22,7 +22,7 @@ use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_c
 use crate::config::TrainConfig;
 use crate::curriculum::{CurriculumState, weight_key};
 use crate::envs::{TrainingEnvs, mix_seed};
-use crate::error::{Result, RlError};
+use crate::error::{HookError, Result, RlError};
 use crate::gae::{GaeInput, compute_gae};
 use crate::loss::HALF_LN_2PI;
 use crate::noise::ar1_step;
@@ -94,8 +94,9 @@ pub fn load_encoder(config: &TrainConfig, assets: &Path) -> Result<(Arc<FrozenEn
 }
 
 /// Called after each iteration (and its checkpoint) with the state, whose `log` ends with
-/// the iteration's record (progress bars, live logs).
-pub type IterationHook<'a> = &'a mut dyn FnMut(&TrainerState);
+/// the iteration's record (progress bars, live logs). An error it returns stops the run
+/// with [`RlError::Hook`].
+pub type IterationHook<'a> = &'a mut dyn FnMut(&TrainerState) -> std::result::Result<(), HookError>;
 
 /// The PPO learner and its environments.
 pub struct Trainer {
@@ -369,7 +370,10 @@ impl Trainer {
             {
                 self.save()?;
             }
-            hook(&self.state);
+            hook(&self.state).map_err(|source| RlError::Hook {
+                iteration: self.state.iteration,
+                source,
+            })?;
         }
         Ok(())
     }

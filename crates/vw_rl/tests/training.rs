@@ -54,8 +54,8 @@ fn twin_actions(agent: &Agent, stage: usize, seed: u64) -> Vec<vw_env::Action> {
         .unwrap()
 }
 
-fn no_hook() -> impl FnMut(&vw_rl::TrainerState) {
-    |_| {}
+fn no_hook() -> impl FnMut(&vw_rl::TrainerState) -> Result<(), vw_rl::HookError> {
+    |_| Ok(())
 }
 
 #[test]
