@@ -10,6 +10,9 @@ use vw_env::EnvConfig;
 use crate::error::{Result, RlError};
 use vw_policy::{ActionPrior, PolicyConfig};
 
+/// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
+/// and the product cannot overflow.
+pub const MAX_BATCH: usize = 1 << 24;
 /// PPO hyper-parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -168,7 +171,7 @@ impl PpoConfig {
         self.policy().feeds_prior()
     }
 
-    /// Samples per rollout (`num_envs * num_steps`).
+    /// Samples per rollout (`num_envs * num_steps`; at most [`MAX_BATCH`] once validated).
     pub fn batch_size(&self) -> usize {
         self.num_envs * self.num_steps
     }
@@ -236,6 +239,17 @@ impl PpoConfig {
             if v == 0 {
                 return Err(RlError::config(name, v, "must be > 0"));
             }
+        }
+        if self
+            .num_envs
+            .checked_mul(self.num_steps)
+            .is_none_or(|b| b > MAX_BATCH)
+        {
+            return Err(RlError::config(
+                "ppo.num_steps",
+                self.num_steps,
+                "times ppo.num_envs must be at most 16777216 samples per rollout",
+            ));
         }
         if self.minibatch_size() < 2 {
             return Err(RlError::config(
