@@ -72,7 +72,7 @@ fn checkpoint_seeds(scratch: &Path) -> Vec<Vec<Vec<u8>>> {
 /// checks themselves are fuzzed too.
 fn write_checkpoint(dir: &Path, parts: &[Vec<u8>]) {
     let mut parts = parts.to_vec();
-    let keep_sums = vw_swae::fnv1a64(&parts.concat()) % 8 == 0;
+    let keep_sums = vw_swae::fnv1a64(&parts.concat()).is_multiple_of(8);
     if !keep_sums && let Ok(mut manifest) = serde_json::from_slice::<Value>(&parts[0]) {
         for (key, part) in [("model", 2), ("optim", 3)] {
             if let (Some(entry), Some(bytes)) = (manifest.get_mut(key), parts.get(part))
