@@ -8,6 +8,11 @@ use crate::prior::ActionPrior;
 
 /// Action dimensions: `[speed, steering]`.
 pub const ACT_DIM: usize = 2;
+/// Most hidden layers a policy may have (a bound, so that a bad config is an error
+/// rather than an allocation that aborts the process).
+const MAX_LAYERS: usize = 16;
+/// Widest hidden layer a policy may have.
+const MAX_WIDTH: usize = 4096;
 
 /// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
 pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> vw_env::Action {
@@ -76,13 +81,43 @@ impl PolicyConfig {
                 "each must be in (0, 1]",
             ));
         }
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
+        if self.hidden.is_empty()
+            || self.hidden.len() > MAX_LAYERS
+            || self.hidden.iter().any(|&w| w == 0 || w > MAX_WIDTH)
+        {
             return Err(AgentError::config(
                 "ppo.hidden",
                 format!("{:?}", self.hidden),
-                "needs at least one layer, every width > 0",
+                "needs 1 to 16 layers, every width in 1..=4096",
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(hidden: Vec<usize>) -> PolicyConfig {
+        PolicyConfig {
+            hidden,
+            init_log_std: -1.0,
+            action_scale: [0.4, 1.0],
+            action_prior: ActionPrior::None,
+            prior_input: false,
+            tilt_input: false,
+            norm_obs: true,
+            obs_clip: 10.0,
+        }
+    }
+
+    #[test]
+    fn hidden_widths_are_bounded_before_anything_is_allocated() {
+        assert!(config(vec![64, 64]).validate().is_ok());
+        for bad in [vec![], vec![0], vec![1 << 32], vec![8; 17]] {
+            let err = config(bad.clone()).validate().unwrap_err().to_string();
+            assert!(err.contains("ppo.hidden"), "{bad:?}: {err}");
+        }
     }
 }

@@ -162,6 +162,16 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
         manifest.obs_dim,
         &manifest.state.obs_rms,
     )?;
+    if manifest.act_dim != vw_policy::ACT_DIM {
+        return Err(RlError::bad_checkpoint(
+            &manifest_path,
+            format!(
+                "{} action dimensions, the vehicle takes {}",
+                manifest.act_dim,
+                vw_policy::ACT_DIM
+            ),
+        ));
+    }
     let config_path = dir.join(CONFIG_FILE);
     let mut config = TrainConfig::from_file(&config_path)
         .map_err(|e| RlError::bad_checkpoint(&config_path, e.to_string()))?;
