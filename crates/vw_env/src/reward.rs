@@ -49,8 +49,8 @@ pub struct RewardConfig {
     /// Default 0: the paper's reward.
     pub tilt_rate_weight: f32,
     /// What `tilt_rate_weight` is charged per. Default `step`. Per step, the charge also
-    /// pays for ending the episode sooner, which can hurry the policy (Session 12 in
-    /// docs/results); per metre it does not, and the charge per metre still grows with
+    /// pays for ending the episode sooner, which can hurry the policy (docs/results);
+    /// per metre it does not, and the charge per metre still grows with
     /// the square of the speed over the same bumps.
     pub tilt_rate_basis: TiltBasis,
 }

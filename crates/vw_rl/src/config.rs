@@ -72,10 +72,8 @@ pub struct PpoConfig {
     /// N(0, std^2), so the log-probabilities PPO uses are unchanged; correlated noise
     /// drives the vehicle along a different line for a while instead of jittering about
     /// the same one (colored noise in PPO: Hollenstein et al., AAAI 2024). 0.9 is a
-    /// correlation time of about 1 s at the 0.1 s control step. Measured with
-    /// `prior_input`, a KL target of 0.02 and 8 minibatches (the defaults since session
-    /// 5): two seeds reached 40 and 45 of 100 held-out stage-4 goals, against 29 to 43
-    /// (mean 36) for three seeds of the previous defaults (docs/results).
+    /// correlation time of about 1 s at the 0.1 s control step (measured against white
+    /// noise: docs/results/notebook/config-history.md).
     pub noise_correlation: f32,
     /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
     /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
@@ -491,15 +489,8 @@ pub struct TrainConfig {
     /// Frozen SWAE encoder directory; none = the bundled one (`<assets>/swae`).
     pub encoder: Option<PathBuf>,
     /// The training environment (its `stage` is ignored: the curriculum sets the terrain).
-    /// Default the paper's, reward included (failure penalty 600). Until session 6 the
-    /// training reward charged 1800 for rolling over or leaving the map, so that a
-    /// vehicle stuck behind a rock would not learn to drive off the map instead; with the
-    /// recovering prior that was no longer the risk, and the 1800 taught PPO the opposite
-    /// habit: from the first 50 iterations to the last 50, the training episodes ending
-    /// off the map fell from 24 % to 5 % and those timing out rose from 12 % to 36 %,
-    /// while the goals went from 63 % to 58 % (seed 1; seed 2 alike). With 600 the mix
-    /// of endings stays put, and two seeds reached 49 and 50 of 100 held-out stage-4
-    /// goals against 40 and 45 (docs/results).
+    /// Default the paper's, reward included (failure penalty 600; a larger training
+    /// penalty taught PPO to time out instead: docs/results/notebook/config-history.md).
     pub env: EnvConfig,
     /// PPO.
     pub ppo: PpoConfig,

@@ -415,7 +415,7 @@ fn bundled_policy_loads_and_drives() {
     );
 }
 
-/// Issue 6, session 6: training uses the paper's reward (a failure penalty of 600, not the
+/// Training uses the paper's reward (a failure penalty of 600, not the
 /// 1800 that taught PPO to trade off-map endings for timeouts), and a config saved with
 /// the old penalty keeps it when read back.
 #[test]
