@@ -259,16 +259,15 @@ fn closest_on(tri: &Triangle, p: Vector, inside: bool) -> Option<SurfaceContact>
     let face = tri.normal()?;
     let d = p - q;
     let len = d.length();
-    let below = inside;
     let normal = if len > 1e-7 {
-        if below { -d / len } else { d / len }
+        if inside { -d / len } else { d / len }
     } else {
         face
     };
     Some(SurfaceContact {
         point: q,
         normal,
-        distance: if below { -len } else { len },
+        distance: if inside { -len } else { len },
         triangle: 0,
     })
 }

@@ -1,6 +1,8 @@
 //! The narrow phase for [`TerrainSurface`]: ball-vs-surface contact manifolds computed on
 //! the grid, every other pair left to parry's default dispatcher (chain it after this).
 
+use std::cell::RefCell;
+
 use rapier3d::parry::query::details::ShapeCastOptions;
 use rapier3d::parry::query::details::{NormalConstraints, TypedWorkspaceData, WorkspaceData};
 use rapier3d::parry::query::{
@@ -11,7 +13,13 @@ use rapier3d::parry::query::{
 use rapier3d::parry::shape::{PackedFeatureId, Shape};
 use rapier3d::prelude::{Pose, Real, Vector};
 
-use crate::surface::{MAX_REGIONS, SurfaceContact, TerrainSurface};
+use crate::surface::{SurfaceContact, TerrainSurface};
+
+thread_local! {
+    /// Candidate triangles and contact regions of the current ball, reused.
+    static SCRATCH: RefCell<(Vec<SurfaceContact>, Vec<SurfaceContact>)> =
+        const { RefCell::new((Vec::new(), Vec::new())) };
+}
 
 /// Ball-vs-[`TerrainSurface`] contacts; `Unsupported` for everything else.
 #[derive(Debug, Clone, Copy, Default)]
@@ -136,15 +144,12 @@ where
         }
         // The ball's pose in the surface's frame.
         let ball_pose = if ball_first { pos12.inverse() } else { *pos12 };
-        let mut scratch = Vec::with_capacity(16);
-        let mut regions: Vec<SurfaceContact> = Vec::with_capacity(MAX_REGIONS);
-        surface.ball_contacts(
-            ball_pose.translation,
-            radius,
-            prediction,
-            &mut scratch,
-            &mut regions,
-        );
+        // Buffers reused across calls on this thread: the narrow phase runs this for every
+        // wheel at every physics step.
+        let regions = SCRATCH.with_borrow_mut(|(scratch, regions)| {
+            surface.ball_contacts(ball_pose.translation, radius, prediction, scratch, regions);
+            std::mem::take(regions)
+        });
         let old = std::mem::take(manifolds);
         for c in &regions {
             // Normal and points in each shape's frame (1: surface, 2: ball, unflipped).
@@ -181,6 +186,7 @@ where
             m.points.push(contact);
             manifolds.push(m);
         }
+        SCRATCH.with_borrow_mut(|(_, r)| *r = regions);
         Ok(())
     }
 
