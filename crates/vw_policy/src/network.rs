@@ -129,6 +129,12 @@ impl ActorCritic {
         self.log_std.val().dims()[0]
     }
 
+    /// The actor's layers, input first: tanh after each but the last (the ONNX export
+    /// copies their weights).
+    pub fn actor_layers(&self) -> &[Linear] {
+        &self.actor
+    }
+
     /// Action means `[B, act_dim]` of features `[B, obs_dim]`.
     pub fn actor_mean(&self, x: Tensor<2>) -> Tensor<2> {
         forward_mlp(&self.actor, x)

@@ -207,18 +207,19 @@ impl Encoder {
         self.head.weight.dims()[1]
     }
 
-    /// The convolutions, first to last (the fast CPU kernel copies their weights).
-    pub(crate) fn convs(&self) -> &[Conv2d] {
+    /// The convolutions, first to last (the fast CPU kernel and the ONNX export copy
+    /// their weights).
+    pub fn convs(&self) -> &[Conv2d] {
         &self.convs
     }
 
     /// The linear head.
-    pub(crate) fn head(&self) -> &Linear {
+    pub fn head(&self) -> &Linear {
         &self.head
     }
 
     /// Negative slope of the leaky ReLUs.
-    pub(crate) fn slope(&self) -> f64 {
+    pub fn slope(&self) -> f64 {
         self.slope
     }
 }
