@@ -7,7 +7,7 @@ use std::sync::{Mutex, PoisonError};
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use vw_env::Observation;
-use vw_policy::{Agent, AgentError, PriorBank, bundled_policy_dir};
+use vw_policy::{Agent, AgentError, Learner, PriorBank};
 
 use crate::config::resolve_assets;
 use crate::errors::{Kind, err};
@@ -33,7 +33,9 @@ fn kind_of(e: &AgentError) -> Kind {
             Kind::Observation
         }
         AgentError::Prior(_) => Kind::Observation,
-        AgentError::Config { .. } => Kind::Config,
+        AgentError::Config { .. }
+        | AgentError::WrongLearner { .. }
+        | AgentError::NotALearner(_) => Kind::Config,
         _ => Kind::Base,
     }
 }
@@ -50,14 +52,27 @@ fn unlocked(priors: &mut Mutex<PriorBank>) -> &mut PriorBank {
 
 #[pymethods]
 impl Policy {
-    /// Loads the exported policy or checkpoint in `path` (default `assets/policy`, the
-    /// bundled one); its encoder is the one its config names, by default `assets/swae`.
-    /// `assets` falls back as the envs' does (`$VW_ASSET_DIR`, then the checkout).
+    /// Loads the `learner` policy (`rl`, the paper's end-to-end learner, or
+    /// `rl_residual`) in `path`, default its bundled one (`assets/policy` or
+    /// `assets/policy_residual`); a policy of the other learner is refused. Its encoder is
+    /// the one its config names, by default `assets/swae`. `assets` falls back as the
+    /// envs' does (`$VW_ASSET_DIR`, then the checkout).
     #[new]
-    #[pyo3(signature = (path=None, assets=None))]
-    fn new(py: Python<'_>, path: Option<PathBuf>, assets: Option<PathBuf>) -> PyResult<Self> {
+    #[pyo3(signature = (path=None, assets=None, learner="rl"))]
+    fn new(
+        py: Python<'_>,
+        path: Option<PathBuf>,
+        assets: Option<PathBuf>,
+        learner: &str,
+    ) -> PyResult<Self> {
+        let learner = Learner::parse(learner).ok_or_else(|| {
+            err(
+                Kind::Config,
+                format!("unknown learner {learner:?}: use \"rl\" or \"rl_residual\""),
+            )
+        })?;
         let assets = resolve_assets(assets)?;
-        let path = path.unwrap_or_else(|| bundled_policy_dir(&assets));
+        let path = path.unwrap_or_else(|| learner.bundled_dir(&assets));
         if !path.is_dir() {
             return Err(err(
                 Kind::Asset,
@@ -65,7 +80,7 @@ impl Policy {
             ));
         }
         let agent = py
-            .detach(|| Agent::load(&path, &assets))
+            .detach(|| Agent::load_as(&path, &assets, learner))
             .map_err(|e| rl_err("cannot load the policy", &e))?;
         let priors = agent.prior_bank(1);
         let crop_size = agent.crop_len().isqrt();
@@ -140,6 +155,15 @@ impl Policy {
     #[getter]
     fn needs_tilt(&self) -> bool {
         self.agent.uses_tilt()
+    }
+
+    /// Which learner it is: `rl` or `rl_residual`.
+    #[getter]
+    fn learner(&self) -> PyResult<&'static str> {
+        self.agent
+            .learner()
+            .map(Learner::name)
+            .map_err(|e| rl_err("cannot name the policy", &e))
     }
 
     /// The directory it was loaded from.

@@ -32,8 +32,9 @@ def test_installed_package_builds_scan_terrains_from_its_own_data(tmp_path: Path
 
 
 def test_bundled_policy_files_are_the_repository_policy() -> None:
-    for part in ("policy/config.toml", "policy/manifest.json", "policy/model.bpk",
-                 "swae/config.toml", "swae/encoder.toml", "swae/weights.bpk"):
+    policies = [f"{d}/{f}" for d in ("policy", "policy_residual")
+                for f in ("config.toml", "manifest.json", "model.bpk")]
+    for part in policies + ["swae/config.toml", "swae/encoder.toml", "swae/weights.bpk"]:
         repo_file = REPO / "assets" / part
         if not repo_file.is_file():
             pytest.skip("not run from a repository checkout")
@@ -43,13 +44,14 @@ def test_bundled_policy_files_are_the_repository_policy() -> None:
 def test_installed_package_loads_its_own_policy(tmp_path: Path) -> None:
     code = (
         "import vertiwheel\n"
-        "p = vertiwheel.Policy()\n"
-        "e = vertiwheel.RockCrawlEnv(stage=1)\n"
-        "o, _ = e.reset(seed=0)\n"
-        "print(p.act(o).shape, p.path)\n"
+        "for name in ('rl', 'rl_residual'):\n"
+        "    p = vertiwheel.Policy(learner=name)\n"
+        "    e = vertiwheel.RockCrawlEnv(stage=1)\n"
+        "    o, _ = e.reset(seed=0)\n"
+        "    print(p.act(o).shape, p.learner, p.path)\n"
     )
     out = run_outside_repo(code, tmp_path)
-    assert "(2,)" in out and "vertiwheel" in out
+    assert "(2,) rl " in out and "(2,) rl_residual " in out and "vertiwheel" in out
 
 
 def test_package_metadata() -> None:

@@ -1,5 +1,6 @@
-"""vertiwheel.Policy: the bundled trained policy drives the Python env, deterministically,
-and bad policies or observations raise clear errors."""
+"""vertiwheel.Policy: the bundled trained policies (rl, the end-to-end learner, and
+rl_residual) drive the Python env, deterministically, each under its own name only, and
+bad policies or observations raise clear errors."""
 
 from __future__ import annotations
 
@@ -26,13 +27,35 @@ def run_episode(policy: vertiwheel.Policy, stage: int, seed: int):
             return info, np.array(actions)
 
 
+LEARNERS = ("rl", "rl_residual")
+DIRS = {"rl": "policy", "rl_residual": "policy_residual"}
+
+
 @pytest.fixture(scope="module")
 def policy() -> vertiwheel.Policy:
-    return vertiwheel.Policy()
+    """The residual: its scores are the ones these driving tests check."""
+    return vertiwheel.Policy(learner="rl_residual")
+
+
+@pytest.mark.parametrize("learner", LEARNERS)
+def test_each_bundled_policy_loads_under_its_name_only(learner: str) -> None:
+    p = vertiwheel.Policy(learner=learner)
+    assert p.learner == learner and Path(p.path).name == DIRS[learner]
+    info, actions = run_episode(p, stage=1, seed=0)
+    assert actions.dtype == np.float32 and np.all(np.isfinite(actions))
+    other = next(name for name in LEARNERS if name != learner)
+    with pytest.raises(vertiwheel.ConfigError, match=f"`{learner}` policy, not `{other}`"):
+        vertiwheel.Policy(p.path, learner=other)
+
+
+def test_default_policy_is_the_end_to_end_learner() -> None:
+    assert vertiwheel.Policy().learner == "rl"
+    with pytest.raises(vertiwheel.ConfigError, match="unknown learner"):
+        vertiwheel.Policy(learner="ppo")
 
 
 def test_bundled_policy_reaches_stage_one_goals(policy: vertiwheel.Policy) -> None:
-    """Table I's rl scores 25 of 25 on stage 1; here 5 env-sampled tasks."""
+    """Table I's rl_residual scores 25 of 25 on stage 1; here 5 env-sampled tasks."""
     assert policy.crop_size == 64 and not policy.needs_tilt
     goals = 0
     for seed in range(5):
@@ -44,7 +67,7 @@ def test_bundled_policy_reaches_stage_one_goals(policy: vertiwheel.Policy) -> No
 
 
 def test_policy_beats_standing_still_on_stage_three(policy: vertiwheel.Policy) -> None:
-    """Standing still reaches no goal; the policy reaches most (Table I: 21 of 25)."""
+    """Standing still reaches no goal; the residual reaches most (Table I: 21 of 25)."""
     goals = 0
     for seed in range(100, 104):
         env = vertiwheel.RockCrawlEnv(stage=3)
@@ -66,13 +89,14 @@ def test_same_seed_same_actions_after_reset(policy: vertiwheel.Policy) -> None:
     assert a.shape == b.shape and np.array_equal(a, b)
 
 
-def test_loads_a_policy_directory_by_path(tmp_path: Path) -> None:
+@pytest.mark.parametrize("learner", LEARNERS)
+def test_loads_a_policy_directory_by_path(tmp_path: Path, learner: str) -> None:
     copy = tmp_path / "best"
-    shutil.copytree(BUNDLED_ASSETS / "policy", copy)
-    p = vertiwheel.Policy(copy)
+    shutil.copytree(BUNDLED_ASSETS / DIRS[learner], copy)
+    p = vertiwheel.Policy(copy, learner=learner)
     assert Path(p.path) == copy
     _, a = run_episode(p, stage=1, seed=3)
-    _, b = run_episode(vertiwheel.Policy(), stage=1, seed=3)
+    _, b = run_episode(vertiwheel.Policy(learner=learner), stage=1, seed=3)
     assert np.array_equal(a, b)
 
 

@@ -19,8 +19,10 @@ def _scalar(obs: Mapping[str, Any], key: str) -> float:
 
 class Policy:
     """A trained Vertiwheel policy: the frozen SWAE encoder of the elevation crop, the
-    observation normaliser and the actor's mean (no exploration noise), over the action
-    prior it was trained with (the optimistic planner with stuck recovery by default).
+    observation normaliser and the actor's mean (no exploration noise). ``learner="rl"``
+    (the default) is the paper's end-to-end learner, the network alone;
+    ``learner="rl_residual"`` is a learned correction over the optimistic planner with
+    scripted stuck recovery, which runs inside the policy.
 
     Deterministic: the same observations after ``reset()`` give the same actions. One
     episode at a time (the prior keeps per-episode state): call ``reset()`` at each new
@@ -30,7 +32,7 @@ class Policy:
 
         import vertiwheel
         env = vertiwheel.RockCrawlEnv(stage=3)
-        policy = vertiwheel.Policy()          # the bundled policy (Table I's rl)
+        policy = vertiwheel.Policy()          # the bundled end-to-end policy (rl)
         obs, info = env.reset(seed=0)
         policy.reset()
         while True:
@@ -40,18 +42,34 @@ class Policy:
 
     Args:
         path: an exported policy (``<run>/best``) or checkpoint directory written by ``vw
-            train``; default ``<assets>/policy``, the bundled policy.
+            train``; default the learner's bundled policy, ``<assets>/policy`` (``rl``) or
+            ``<assets>/policy_residual`` (``rl_residual``).
         assets: the data directory holding ``swae/`` (the encoder the policy was trained
-            on, checked by checksum) and, by default, ``policy/``. Default
+            on, checked by checksum) and, by default, the bundled policies. Default
             ``$VW_ASSET_DIR``, else the package's copy.
+        learner: ``"rl"`` or ``"rl_residual"``; a policy of the other learner is refused
+            (``ConfigError``).
 
     Raises:
         AssetError: a directory or file that does not exist or cannot be read.
         VertiwheelError: a policy that is corrupted, or was trained on another encoder.
     """
 
-    def __init__(self, path: Optional[PathLike] = None, *, assets: Optional[PathLike] = None):
-        self._core = _core.Policy(None if path is None else str(path), resolve_assets(assets))
+    def __init__(
+        self,
+        path: Optional[PathLike] = None,
+        *,
+        assets: Optional[PathLike] = None,
+        learner: str = "rl",
+    ):
+        self._core = _core.Policy(
+            None if path is None else str(path), resolve_assets(assets), learner
+        )
+
+    @property
+    def learner(self) -> str:
+        """Which learner it is: ``"rl"`` or ``"rl_residual"``."""
+        return self._core.learner
 
     @property
     def path(self) -> str:
@@ -70,7 +88,8 @@ class Policy:
         return self._core.needs_tilt
 
     def reset(self) -> None:
-        """Starts a new episode (the prior's stuck-recovery state starts afresh)."""
+        """Starts a new episode (an ``rl_residual`` prior's stuck-recovery state starts
+        afresh)."""
         self._core.reset()
 
     def act(
@@ -104,4 +123,4 @@ class Policy:
         )
 
     def __repr__(self) -> str:
-        return f"Policy(path={self.path!r})"
+        return f"Policy(path={self.path!r}, learner={self.learner!r})"

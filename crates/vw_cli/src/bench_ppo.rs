@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 use vw_env::{EnvConfig, Observation, ResetOptions, RockCrawlEnv};
-use vw_policy::{Agent, bundled_policy_dir};
+use vw_policy::{Agent, Learner};
 use vw_rl::{TrainConfig, Trainer};
 use vw_terrain::{CropSampler, Pose2};
 
@@ -193,7 +193,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
 
     // Decision latency on one core: the bundled policy if there is one, else the
     // just-trained network (same architecture, same cost).
-    let bundled = bundled_policy_dir(assets);
+    let bundled = Learner::Rl.bundled_dir(assets);
     let (policy_dir, policy) = if bundled.join(vw_policy::checkpoint::MANIFEST_FILE).is_file() {
         (bundled, "bundled".to_string())
     } else {

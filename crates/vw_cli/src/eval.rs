@@ -12,13 +12,14 @@ use vw_eval::{
     EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
 };
 use vw_planners::PlannersConfig;
-use vw_policy::{Agent, bundled_policy_dir};
+use vw_policy::{Agent, Learner};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// Approaches, comma-separated: optimistic, naive, rl (the bundled policy), and
-    /// optimistic_recovery (not in the paper: the optimistic planner with stuck recovery,
-    /// the learned agent's action prior).
+    /// Approaches, comma-separated: optimistic, naive (the paper's baselines), rl (the
+    /// paper's end-to-end learner), rl_residual (a learned correction over
+    /// optimistic_recovery), and optimistic_recovery (not in the paper: the optimistic
+    /// planner with scripted stuck recovery).
     #[arg(long, value_delimiter = ',', default_value = "optimistic,naive")]
     approach: Vec<String>,
     /// Output directory for report.md/csv/json, trials.json and plots/.
@@ -50,10 +51,13 @@ pub struct EvalArgs {
     /// `RecoveryConfig`.
     #[arg(long)]
     planner_config: Option<PathBuf>,
-    /// The policy `rl` means: a checkpoint or exported policy directory (e.g.
-    /// `runs/train/checkpoint`); default the bundled one, `<assets>/policy`.
+    /// The policy `rl` means: a checkpoint or exported policy directory of the end-to-end
+    /// learner (e.g. `runs/train/checkpoint`); default the bundled one, `<assets>/policy`.
     #[arg(long)]
     policy: Option<PathBuf>,
+    /// The policy `rl_residual` means; default the bundled one, `<assets>/policy_residual`.
+    #[arg(long)]
+    residual_policy: Option<PathBuf>,
 }
 
 /// `"POSITION_M,YAW_DEG"`, e.g. `0.01,1`; the range check is `StartJitter::validate`'s.
@@ -74,18 +78,30 @@ fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitter, S
     })
 }
 
-/// Loads the agent in `dir` (default the bundled policy) with a message that says where
-/// a policy comes from when there is none.
-pub fn load_agent(dir: Option<&Path>, assets: &Path) -> Result<Agent> {
-    let dir = dir.map_or_else(|| bundled_policy_dir(assets), Path::to_path_buf);
+/// Loads the `learner` policy in `dir` (default its bundled one), refusing one that is
+/// the other learner, with a message that says where a policy comes from when there is
+/// none.
+pub fn load_agent(dir: Option<&Path>, assets: &Path, learner: Learner) -> Result<Agent> {
+    let dir = dir.map_or_else(|| learner.bundled_dir(assets), Path::to_path_buf);
     if !dir.join(vw_policy::checkpoint::MANIFEST_FILE).is_file() {
         bail!(
             "no trained policy in {} (train one with `vw train` or `vw reproduce`, or pass \
-             --policy DIR)",
+             --policy DIR / --residual-policy DIR)",
             dir.display()
         );
     }
-    Agent::load(&dir, assets).with_context(|| format!("loading the policy in {}", dir.display()))
+    Agent::load_as(&dir, assets, learner)
+        .with_context(|| format!("loading the `{learner}` policy in {}", dir.display()))
+}
+
+/// A report row for the `learner` policy in `dir` (default its bundled one).
+pub fn learned_factory(
+    dir: Option<&Path>,
+    assets: &Path,
+    learner: Learner,
+) -> Result<LearnedPolicyFactory> {
+    let agent = load_agent(dir, assets, learner)?;
+    Ok(LearnedPolicyFactory::new(Arc::new(agent), learner.name()))
 }
 
 pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
@@ -112,28 +128,30 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);
     let recovering = OptimisticRecovery(planners.optimistic, planners.recovery);
-    let learned = if args.approach.iter().any(|a| a.trim() == "rl") {
-        Some(LearnedPolicyFactory::new(
-            Arc::new(load_agent(args.policy.as_deref(), assets)?),
-            "rl",
-        ))
-    } else {
-        None
-    };
+    let names: Vec<&str> = args.approach.iter().map(|a| a.trim()).collect();
+    let mut learned = Vec::new();
+    for learner in Learner::ALL {
+        if names.contains(&learner.name()) {
+            let dir = match learner {
+                Learner::Rl => args.policy.as_deref(),
+                Learner::RlResidual => args.residual_policy.as_deref(),
+            };
+            learned.push(learned_factory(dir, assets, learner)?);
+        }
+    }
     let mut approaches: Vec<&dyn PolicyFactory> = Vec::new();
-    for name in &args.approach {
-        match name.trim() {
+    for name in names {
+        match name {
             "optimistic" => approaches.push(&optimistic),
             "naive" => approaches.push(&naive),
             "optimistic_recovery" => approaches.push(&recovering),
-            "rl" => {
-                if let Some(l) = &learned {
-                    approaches.push(l);
-                }
-            }
-            other => bail!(
-                "unknown approach `{other}`: use optimistic, naive, rl or optimistic_recovery"
-            ),
+            other => match learned.iter().find(|l| l.name() == other) {
+                Some(l) => approaches.push(l),
+                None => bail!(
+                    "unknown approach `{other}`: use optimistic, naive, rl, rl_residual or \
+                     optimistic_recovery"
+                ),
+            },
         }
     }
     run_eval(&config, &approaches, assets, &args.out)

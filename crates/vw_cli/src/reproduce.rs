@@ -4,22 +4,22 @@
 //! 2. the SWAE encoder: the bundled one, or pretrained afresh with `--pretrain-swae`
 //!    -> `<out>/swae/`;
 //! 3. PPO through the curriculum -> `<out>/train/` (checkpoints; `--resume` continues);
-//! 4. evaluation of rl, optimistic and naive on 4 stages x 25 trials -> `<out>/report.md`,
+//! 4. evaluation on 4 stages x 25 trials of the trained learner (the paper's end-to-end
+//!    `rl` by default), the other learner as bundled, optimistic_recovery (the residual's
+//!    prior), and the paper's optimistic and naive planners -> `<out>/report.md`,
 //!    `report.csv`, `report.json` (the shape `vw eval` writes), `trials.json`, `plots/`.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::Serialize;
-use vw_eval::LearnedPolicyFactory;
-use vw_eval::{EvalConfig, Naive, Optimistic, PolicyFactory};
-use vw_policy::Agent;
+use vw_eval::{EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory};
+use vw_policy::Learner;
 use vw_rl::{Trainer, find_checkpoint};
 
-use crate::eval::run_eval;
+use crate::eval::{learned_factory, run_eval};
 use crate::terrain::{RuggedSource, StagesArgs, stages};
 use crate::train::{TrainArgs, config_from, train};
 
@@ -28,9 +28,13 @@ pub struct ReproduceArgs {
     /// Output directory.
     #[arg(long, default_value = "runs/reproduce")]
     out: PathBuf,
-    /// Training config (TOML); default the documented defaults.
-    #[arg(long)]
+    /// Training config (TOML); default the documented defaults of `--learner`.
+    #[arg(long, conflicts_with = "learner")]
     config: Option<PathBuf>,
+    /// Without --config: which learner to train, rl (the paper's end-to-end learner, the
+    /// default) or rl_residual.
+    #[arg(long, value_parser = crate::train::parse_learner)]
+    learner: Option<Learner>,
     /// Overrides the training seed.
     #[arg(long)]
     seed: Option<u64>,
@@ -94,6 +98,7 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
 
     let train_args = TrainArgs {
         config: args.config.clone(),
+        learner: args.learner,
         out: train_dir.clone(),
         resume: args.resume,
         seed: args.seed,
@@ -101,6 +106,8 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         curriculum: args.curriculum.clone(),
     };
     let mut config = config_from(&train_args)?;
+    // Fail before training, not after it, on a run no report row can name.
+    let learner = config.learner()?;
     let t = Instant::now();
     if args.pretrain_swae {
         let swae_dir = args.out.join("swae");
@@ -148,8 +155,13 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
     train(trainer, &train_dir)?;
     timing.train_s = t.elapsed().as_secs_f64();
 
+    let other = match learner {
+        Learner::Rl => Learner::RlResidual,
+        Learner::RlResidual => Learner::Rl,
+    };
     println!(
-        "[4/4] evaluation: rl, optimistic, naive -> {}",
+        "[4/4] evaluation: {learner} (trained), {other} (bundled), optimistic_recovery, \
+         optimistic, naive -> {}",
         args.out.display()
     );
     let t = Instant::now();
@@ -161,12 +173,16 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         train_dir.join(vw_rl::CHECKPOINT_DIR)
     };
     println!("evaluating the policy in {}", policy.display());
-    let agent = Agent::load(&policy, assets)
-        .with_context(|| format!("loading the trained policy {}", policy.display()))?;
-    let learned = LearnedPolicyFactory::new(Arc::new(agent), "rl");
+    let trained = learned_factory(Some(&policy), assets, learner)?;
+    let bundled = learned_factory(None, assets, other)?;
+    let (rl, residual) = match learner {
+        Learner::Rl => (&trained, &bundled),
+        Learner::RlResidual => (&bundled, &trained),
+    };
+    let recovering = OptimisticRecovery::default();
     let optimistic = Optimistic::default();
     let naive = Naive::default();
-    let approaches: [&dyn PolicyFactory; 3] = [&learned, &optimistic, &naive];
+    let approaches: [&dyn PolicyFactory; 5] = [rl, residual, &recovering, &optimistic, &naive];
     let eval = EvalConfig {
         stages: vec![1, 2, 3, 4],
         trials: args.trials,

@@ -11,13 +11,20 @@ use vw_rl::{
     find_checkpoint,
 };
 
+use vw_policy::Learner;
+
 use crate::swae::{draw_err, ensure_font, save_rgb};
 
 #[derive(Debug, Args)]
 pub struct TrainArgs {
-    /// Training config (TOML, see `vw_rl::TrainConfig`); default the documented defaults.
-    #[arg(long)]
+    /// Training config (TOML, see `vw_rl::TrainConfig`); default the documented defaults
+    /// of `--learner`.
+    #[arg(long, conflicts_with = "learner")]
     pub config: Option<PathBuf>,
+    /// Without --config: whose defaults to train, rl (the paper's end-to-end learner) or
+    /// rl_residual (a correction over the optimistic planner with stuck recovery).
+    #[arg(long, value_parser = parse_learner)]
+    pub learner: Option<Learner>,
     /// Run directory: config.toml, checkpoint/, train_log.csv, curves.png, summary.json.
     #[arg(long, default_value = "runs/train")]
     pub out: PathBuf,
@@ -35,11 +42,16 @@ pub struct TrainArgs {
     pub curriculum: Option<String>,
 }
 
-/// The config `args` select (file or defaults, then the overrides).
+/// A learner's name as the CLI takes it.
+pub fn parse_learner(name: &str) -> std::result::Result<Learner, String> {
+    Learner::parse(name).ok_or_else(|| format!("unknown learner `{name}`: use rl or rl_residual"))
+}
+
+/// The config `args` select (file or a learner's defaults, then the overrides).
 pub fn config_from(args: &TrainArgs) -> Result<TrainConfig> {
     let mut config = match &args.config {
         Some(p) => TrainConfig::from_file(p)?,
-        None => TrainConfig::default(),
+        None => TrainConfig::for_learner(args.learner.unwrap_or(Learner::Rl)),
     };
     if let Some(s) = args.seed {
         config.seed = s;

@@ -6,8 +6,8 @@ mod common;
 
 use common::{stderr, vw};
 
-/// 3 iterations of 2 envs x 16 steps, a checkpoint every 2, a tiny warm start, one
-/// validation trial per stage every 2 iterations.
+/// The end-to-end learner (the defaults): 3 iterations of 2 envs x 16 steps, a
+/// checkpoint every 2, one validation trial per stage every 2 iterations.
 const TINY: &str = r#"
 total_steps = 96
 checkpoint_every = 2
@@ -16,10 +16,6 @@ num_envs = 2
 num_steps = 16
 num_minibatches = 2
 update_epochs = 2
-[warm_start]
-samples = 32
-epochs = 2
-minibatch = 16
 [validation]
 every = 2
 trials = 1
@@ -119,6 +115,31 @@ fn bad_inputs_give_clear_errors() {
     assert!(!out.status.success());
     assert!(
         stderr(&out).contains("no trained policy"),
+        "{}",
+        stderr(&out)
+    );
+
+    // Each learned approach loads only its own kind of policy.
+    let residual = vw_terrain::asset_dir().join("policy_residual");
+    let out = vw(&[
+        "eval",
+        "--approach",
+        "rl",
+        "--policy",
+        residual.to_str().unwrap(),
+        "--out",
+        dir.path().join("e").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("`rl_residual` policy, not `rl`"),
+        "{}",
+        stderr(&out)
+    );
+    let out = vw(&["train", "--learner", "ppo", "--out", "unused"]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("rl or rl_residual"),
         "{}",
         stderr(&out)
     );

@@ -12,15 +12,11 @@ use crate::checkpoint::load_policy_checkpoint;
 use crate::config::{ACT_DIM, PolicyConfig, to_env_action};
 use crate::error::{AgentError, Result};
 use crate::features::FeatureExtractor;
+use crate::learner::Learner;
 use crate::network::ActorCritic;
 use crate::normalizer::RunningMeanStd;
 use crate::prior::{ActionPrior, PriorBank};
 use crate::tensors::to_vec;
-
-/// Where the bundled trained policy lives inside an asset directory.
-pub fn bundled_policy_dir(assets: &Path) -> PathBuf {
-    assets.join("policy")
-}
 
 /// The frozen encoder in `dir` (the bundled one in `assets` when `None`) and the
 /// checksum of its weights.
@@ -41,6 +37,7 @@ pub struct Agent {
     obs_clip: f32,
     action_scale: [f32; ACT_DIM],
     prior: ActionPrior,
+    teacher_samples: Option<usize>,
     device: Device,
     dir: PathBuf,
 }
@@ -74,18 +71,28 @@ impl Agent {
             ));
         }
         let obs_rms = ck.config.norm_obs.then_some(ck.obs_rms);
-        let mut agent = Self::from_parts(features, ck.model, obs_rms, &ck.config);
+        let mut agent =
+            Self::from_parts(features, ck.model, obs_rms, &ck.config, ck.teacher_samples);
         agent.dir = dir.to_path_buf();
         Ok(agent)
     }
 
+    /// [`Agent::load`], refusing a policy that is not `learner` (an `rl_residual` policy
+    /// asked for as `rl`, say).
+    pub fn load_as(dir: &Path, assets: &Path, learner: Learner) -> Result<Self> {
+        let agent = Self::load(dir, assets)?;
+        learner.expect(agent.learner()?, dir)?;
+        Ok(agent)
+    }
+
     /// An agent from an in-memory network (validation during training); clipping, scale
-    /// and prior from `config`.
+    /// and prior from `config`; `teacher_samples` as [`Learner::of`] takes them.
     pub fn from_parts(
         features: FeatureExtractor,
         net: ActorCritic,
         obs_rms: Option<RunningMeanStd>,
         config: &PolicyConfig,
+        teacher_samples: Option<usize>,
     ) -> Self {
         Self {
             features,
@@ -94,6 +101,7 @@ impl Agent {
             obs_clip: config.obs_clip,
             action_scale: config.action_scale,
             prior: config.action_prior,
+            teacher_samples,
             device: Device::default(),
             dir: PathBuf::new(),
         }
@@ -108,6 +116,11 @@ impl Agent {
     /// network alone drives).
     pub fn action_prior(&self) -> ActionPrior {
         self.prior
+    }
+
+    /// Which learned approach it is (an error for a policy that is neither).
+    pub fn learner(&self) -> Result<Learner> {
+        Learner::of(self.prior, self.teacher_samples)
     }
 
     /// Cells of the square elevation crop it takes (`size * size`).

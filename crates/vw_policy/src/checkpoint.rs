@@ -180,6 +180,14 @@ struct RunView {
     #[serde(default)]
     encoder: Option<PathBuf>,
     ppo: PolicyConfig,
+    #[serde(default)]
+    warm_start: Option<WarmStartView>,
+}
+
+/// The warm start's size: whether a planner taught the policy.
+#[derive(Debug, Deserialize)]
+struct WarmStartView {
+    samples: usize,
 }
 
 /// A trained policy as read from its directory.
@@ -197,6 +205,9 @@ pub struct PolicyCheckpoint {
     pub obs_rms: RunningMeanStd,
     /// The network.
     pub model: ActorCritic,
+    /// Behaviour-cloning samples of the optimistic planner before PPO (`None`: the config
+    /// has no `[warm_start]` table).
+    pub teacher_samples: Option<usize>,
 }
 
 /// Reads the policy of a checkpoint or exported policy directory onto `device`: sizes and
@@ -249,5 +260,6 @@ pub fn load_policy_checkpoint(dir: &Path, device: &Device) -> Result<PolicyCheck
         encoder_fnv1a64: m.encoder_fnv1a64,
         obs_rms: m.state.obs_rms,
         model,
+        teacher_samples: run.warm_start.map(|w| w.samples),
     })
 }

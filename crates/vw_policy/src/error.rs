@@ -45,6 +45,22 @@ pub enum AgentError {
     /// Bad input to a library call (wrong lengths, NaN).
     #[error("invalid input: {0}")]
     InvalidInput(String),
+    /// A policy that is neither learned approach (see `Learner::of`).
+    #[error("not a learned approach this build names: {0}")]
+    NotALearner(String),
+    /// A policy asked for under the other learner's name.
+    #[error(
+        "{} holds an `{actual}` policy, not `{asked}`: evaluate it as `{actual}`",
+        dir.display()
+    )]
+    WrongLearner {
+        /// The policy directory.
+        dir: PathBuf,
+        /// The name it was asked for under.
+        asked: &'static str,
+        /// What it is.
+        actual: &'static str,
+    },
 }
 
 impl AgentError {

@@ -9,23 +9,26 @@
 //! - [`prior`]: the fixed controller a residual policy's output is added to, if any;
 //!
 //! [`agent`] ties them together and loads them from a checkpoint or exported policy
-//! ([`checkpoint`]); [`config`] is the slice of the run's config that defines a policy.
+//! ([`checkpoint`]); [`config`] is the slice of the run's config that defines a policy;
+//! [`learner`] names what a policy is (`rl` or `rl_residual`).
 
 pub mod agent;
 pub mod checkpoint;
 pub mod config;
 mod error;
 pub mod features;
+pub mod learner;
 pub mod network;
 pub mod normalizer;
 pub mod prior;
 pub mod tensors;
 
-pub use agent::{Agent, LearnedPolicy, bundled_policy_dir, load_encoder};
+pub use agent::{Agent, LearnedPolicy, load_encoder};
 pub use checkpoint::{PolicyCheckpoint, load_policy_checkpoint};
 pub use config::{ACT_DIM, PolicyConfig, to_env_action};
 pub use error::{AgentError, Result};
 pub use features::FeatureExtractor;
+pub use learner::Learner;
 pub use network::ActorCritic;
 pub use normalizer::RunningMeanStd;
-pub use prior::{ActionPrior, PriorBank};
+pub use prior::{ActionPrior, PriorBank, PriorController};

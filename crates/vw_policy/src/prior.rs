@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 use vw_env::{Observation, Policy, PolicyError};
-use vw_planners::{OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig};
+use vw_planners::{OptimisticConfig, OptimisticPlanner, Recovering, RecoveryConfig, RecoveryPhase};
 
 use crate::config::ACT_DIM;
 
@@ -30,12 +30,12 @@ pub enum ActionPrior {
 
 impl ActionPrior {
     /// A fresh controller of this prior (`None` for [`ActionPrior::None`]).
-    pub fn controller(self) -> Option<Box<dyn Policy>> {
+    pub fn controller(self) -> Option<PriorController> {
         let optimistic = OptimisticPlanner::new(OptimisticConfig::default());
         match self {
             Self::None => None,
-            Self::Optimistic => Some(Box::new(optimistic)),
-            Self::OptimisticRecovery => Some(Box::new(Recovering::new(
+            Self::Optimistic => Some(PriorController::Optimistic(optimistic)),
+            Self::OptimisticRecovery => Some(PriorController::OptimisticRecovery(Recovering::new(
                 optimistic,
                 RecoveryConfig::default(),
             ))),
@@ -43,10 +43,50 @@ impl ActionPrior {
     }
 }
 
+/// A prior's controller for one episode at a time.
+#[derive(Debug)]
+pub enum PriorController {
+    /// [`ActionPrior::Optimistic`].
+    Optimistic(OptimisticPlanner),
+    /// [`ActionPrior::OptimisticRecovery`].
+    OptimisticRecovery(Recovering<OptimisticPlanner>),
+}
+
+impl PriorController {
+    /// Whether it is in scripted stuck recovery (backing out or turning away).
+    pub fn in_recovery(&self) -> bool {
+        matches!(self, Self::OptimisticRecovery(r) if r.phase() != RecoveryPhase::Driving)
+    }
+
+    fn policy(&mut self) -> &mut dyn Policy {
+        match self {
+            Self::Optimistic(p) => p,
+            Self::OptimisticRecovery(p) => p,
+        }
+    }
+}
+
+impl Policy for PriorController {
+    fn name(&self) -> &str {
+        match self {
+            Self::Optimistic(p) => p.name(),
+            Self::OptimisticRecovery(p) => p.name(),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.policy().reset();
+    }
+
+    fn act(&mut self, obs: &Observation) -> Result<vw_env::Action, PolicyError> {
+        self.policy().act(obs)
+    }
+}
+
 /// One prior controller per environment (or per evaluated episode), each reset when its
 /// episode ends, so that stateful priors follow their own episode.
 pub struct PriorBank {
-    controllers: Vec<Option<Box<dyn Policy>>>,
+    controllers: Vec<Option<PriorController>>,
     action_scale: [f32; ACT_DIM],
 }
 
@@ -73,6 +113,15 @@ impl PriorBank {
         if let Some(Some(c)) = self.controllers.get_mut(i) {
             c.reset();
         }
+    }
+
+    /// Slots whose controller is in scripted stuck recovery.
+    pub fn in_recovery(&self) -> usize {
+        self.controllers
+            .iter()
+            .flatten()
+            .filter(|c| c.in_recovery())
+            .count()
     }
 
     /// Starts a new episode in every slot.

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use vw_env::EnvConfig;
 
 use crate::error::{Result, RlError};
-use vw_policy::{ActionPrior, PolicyConfig};
+use vw_policy::{ActionPrior, Learner, PolicyConfig};
 
 /// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
 /// and the product cannot overflow.
@@ -82,21 +82,18 @@ pub struct PpoConfig {
     /// race across the easy stages and then has to unlearn it on the rough ones, which a
     /// minutes-long budget does not allow.
     pub action_scale: [f32; 2],
-    /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default the
-    /// optimistic planner with stuck recovery (residual policy learning; not in the paper,
-    /// whose actor starts from nothing): PPO then starts from that controller exactly and
-    /// learns the corrections. The behaviour-cloned warm start without a prior measured
-    /// worse than the planner it copied on stages 3-4 (25/22/16/9 against 25/23/19/14);
-    /// without recovery, 41 of the planner's 43 stage-4 timeouts (100 tasks) were a
-    /// vehicle that moved less than 1 cm in its last 5 s.
-    /// `none` is the paper's actor.
+    /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default `none`:
+    /// the paper's actor, the network alone maps the observation to the action (the `rl`
+    /// learner). `optimistic_recovery` is residual policy learning over the optimistic
+    /// planner with scripted stuck recovery (the `rl_residual` learner,
+    /// [`TrainConfig::for_learner`]); PPO then starts from that controller exactly and
+    /// learns corrections.
     pub action_prior: ActionPrior,
     /// The actor and critic also see the prior's action mean (policy units, 2 values after
     /// the speed), as residual policy learning feeds the base action: the recovering
     /// prior has phases (driving, backing out, turning) that nothing else in the
-    /// observation shows, and a steering correction learnt while driving forward turns
-    /// the other way in reverse. Default true. Ignored without a prior. Version-1
-    /// checkpoints (before the field) read as false.
+    /// observation shows. Default false; `rl_residual` sets it. Ignored without a prior.
+    /// Version-1 checkpoints (before the field) read as false.
     pub prior_input: bool,
     /// The actor and critic also see the chassis roll and pitch (rad, 2 values at the end
     /// of the row), as an IMU on the robot reads them. Not in the paper, whose input is the
@@ -138,8 +135,8 @@ impl Default for PpoConfig {
             min_log_std: -2.3,
             noise_correlation: 0.9,
             action_scale: [0.4, 1.0],
-            action_prior: ActionPrior::OptimisticRecovery,
-            prior_input: true,
+            action_prior: ActionPrior::None,
+            prior_input: false,
             tilt_input: false,
             norm_obs: true,
             obs_clip: 10.0,
@@ -375,18 +372,16 @@ impl CurriculumConfig {
     }
 }
 
-/// Optional warm start: behaviour cloning of the optimistic planner before PPO.
-///
-/// Not in the paper (which trains from scratch for days): with a laptop-minutes budget,
-/// PPO spends most of it rediscovering "steer toward the goal". Cloning the planner for a
-/// few seconds gives PPO that skill at once; PPO then learns what the planner lacks (reading
-/// the elevation latent to keep off rocks that roll or trap the vehicle). `samples = 0` is
-/// the paper's from-scratch training.
+/// Optional warm start: behaviour cloning of a teacher before PPO (the prior itself for
+/// `rl_residual`, the optimistic planner without one). Not in the paper, which trains from
+/// scratch; a run with no prior and a warm start is neither learner, since a planner
+/// taught it. `samples = 0` (the default) is the paper's from-scratch training.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WarmStartConfig {
-    /// Teacher samples, collected with the environments spread over every stage
-    /// (0 = no warm start). Default 8192.
+    /// Teacher samples, collected with the environments spread over every stage.
+    /// Default 0: no warm start, the paper's from-scratch training (`rl`); `rl_residual`
+    /// takes 8192.
     pub samples: usize,
     /// Std of the Gaussian noise added to the executed teacher actions (the labels stay
     /// clean), so the data covers the states a slightly-off policy visits (DART).
@@ -403,7 +398,7 @@ pub struct WarmStartConfig {
 impl Default for WarmStartConfig {
     fn default() -> Self {
         Self {
-            samples: 8192,
+            samples: 0,
             action_noise: 0.3,
             epochs: 30,
             minibatch: 256,
@@ -519,6 +514,31 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// The defaults of `learner`: [`TrainConfig::default`] is the paper's end-to-end `rl`;
+    /// `rl_residual` adds the optimistic planner with stuck recovery as the action prior,
+    /// feeds its action to the network, and warm-starts on 8192 samples of it.
+    pub fn for_learner(learner: Learner) -> Self {
+        let mut config = Self::default();
+        if learner == Learner::RlResidual {
+            config.ppo.action_prior = ActionPrior::OptimisticRecovery;
+            config.ppo.prior_input = true;
+            config.warm_start.samples = 8192;
+        }
+        config
+    }
+
+    /// Which learner this run trains (an error for a run that is neither: no prior but a
+    /// planner-cloned warm start).
+    pub fn learner(&self) -> Result<Learner> {
+        Learner::of(self.ppo.action_prior, Some(self.warm_start.samples)).map_err(|e| {
+            RlError::config(
+                "warm_start.samples",
+                self.warm_start.samples,
+                &e.to_string(),
+            )
+        })
+    }
+
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         self.env.validate()?;

@@ -66,6 +66,20 @@ pub struct IterationRecord {
     /// Records saved before the field read 0.
     #[serde(default)]
     pub update_samples: usize,
+    /// Mean |network output| per action component in the rollout (policy units: the
+    /// actor's mean less the prior's). Records saved before the field read 0.
+    #[serde(default)]
+    pub mean_abs_net_output: f32,
+    /// Mean |prior action| per action component (0 without a prior).
+    #[serde(default)]
+    pub mean_abs_prior: f32,
+    /// Fraction of the rollout's sampled actions with a component outside `[-1, 1]`,
+    /// which the environment receives clipped.
+    #[serde(default)]
+    pub clipped_fraction: f32,
+    /// Fraction of the rollout's steps the prior spent in stuck recovery (0 without one).
+    #[serde(default)]
+    pub recovery_fraction: f32,
     /// Training wall time so far (s).
     pub wall_s: f64,
 }
@@ -80,12 +94,12 @@ impl IterationRecord {
 charts/episodic_return,charts/episodic_length,success_rate_window,success_rate_iteration,\
 charts/learning_rate,losses/policy_loss,losses/value_loss,losses/entropy,losses/approx_kl,\
 losses/old_approx_kl,losses/clipfrac,grad_norm,losses/explained_variance,action_std,\
-charts/SPS,rollout_s,update_s,wall_s";
+charts/SPS,rollout_s,update_s,net_abs,prior_abs,clipped_fraction,recovery_fraction,wall_s";
 
     /// One CSV line (no newline).
     pub fn csv_line(&self) -> String {
         format!(
-            "{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.1}",
+            "{},{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{:.3e},{:.5},{:.5},{:.5},{:.6},{:.6},{:.4},{:.4},{:.4},{:.4},{:.1},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.1}",
             self.iteration,
             self.global_step,
             self.stage,
@@ -113,6 +127,10 @@ charts/SPS,rollout_s,update_s,wall_s";
             self.sps,
             self.rollout_s,
             self.update_s,
+            self.mean_abs_net_output,
+            self.mean_abs_prior,
+            self.clipped_fraction,
+            self.recovery_fraction,
             self.wall_s
         )
     }

@@ -30,8 +30,11 @@ use crate::normalize::RewardScaler;
 use crate::record::IterationRecord;
 use crate::warm_start::WarmStartSummary;
 
+mod action_stats;
 mod update;
 mod validation;
+
+use action_stats::ActionStats;
 
 pub use validation::{BEST_DIR, VALIDATED_DIR, Validation, validated_dir};
 
@@ -432,6 +435,7 @@ impl Trainer {
         let mut finished_lengths = Vec::new();
         let mut finished_successes = 0usize;
         let mut ends = [0usize; 5];
+        let mut action_stats = ActionStats::default();
         for _ in 0..steps {
             let x = tensor2(self.next_x.clone(), n, d, &plain);
             let prior = tensor2(self.next_prior.clone(), n, ACT_DIM, &plain);
@@ -455,6 +459,8 @@ impl Trainer {
                 ro.log_probs.push(lp);
                 actions.push(to_env_action(a, p.action_scale));
             }
+            let sampled = &ro.actions[ro.actions.len() - n * ACT_DIM..];
+            action_stats.record(&mean, &self.next_prior, sampled, self.priors.in_recovery());
             ro.obs.extend_from_slice(&self.next_x);
             ro.priors.extend_from_slice(&self.next_prior);
             ro.values.extend_from_slice(&values);
@@ -588,6 +594,7 @@ impl Trainer {
         }
         let mean = |v: &[f32]| (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32);
         let k = stats.n.max(1) as f64;
+        let shares = action_stats.means();
         let wall = self.started.elapsed().as_secs_f64() + self.state.wall_s;
         let record = IterationRecord {
             iteration: self.state.iteration,
@@ -619,6 +626,10 @@ impl Trainer {
             rollout_s,
             update_s,
             update_samples: stats.samples,
+            mean_abs_net_output: shares.net,
+            mean_abs_prior: shares.prior,
+            clipped_fraction: shares.clipped,
+            recovery_fraction: shares.recovering,
             wall_s: wall,
         };
         self.state.log.push(record.clone());

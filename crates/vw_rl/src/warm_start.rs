@@ -8,7 +8,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
-use vw_env::Action;
+use vw_env::{Action, Policy as _};
 use vw_policy::tensors::{tensor1, tensor2};
 use vw_policy::{ACT_DIM, ActionPrior, PriorBank};
 

@@ -62,7 +62,8 @@ fn checkpoint_seeds(scratch: &Path) -> Vec<Vec<Vec<u8>>> {
     let mut trainer = Trainer::new(tiny(), &vw_terrain::asset_dir(), &run).unwrap();
     trainer.run(&mut |_| Ok(())).unwrap();
     let trained = read_parts(&run.join("checkpoint"));
-    let mut bundled = read_parts(&vw_policy::bundled_policy_dir(&vw_terrain::asset_dir()));
+    let mut bundled =
+        read_parts(&vw_policy::Learner::RlResidual.bundled_dir(&vw_terrain::asset_dir()));
     bundled.truncate(3);
     vec![trained, bundled]
 }
@@ -135,7 +136,9 @@ fn fuzz_train_config() {
         TrainConfig::default().to_toml().unwrap().into_bytes(),
         tiny().to_toml().unwrap().into_bytes(),
     ];
-    let bundled = vw_policy::bundled_policy_dir(&vw_terrain::asset_dir()).join(CONFIG_FILE);
+    let bundled = vw_policy::Learner::RlResidual
+        .bundled_dir(&vw_terrain::asset_dir())
+        .join(CONFIG_FILE);
     seeds.push(std::fs::read(bundled).unwrap());
     Fuzz::single("train_config", seeds)
         .seed_words()

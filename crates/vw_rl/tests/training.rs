@@ -7,7 +7,10 @@
 use std::path::{Path, PathBuf};
 
 use vw_env::{EnvConfig, ResetOptions, RockCrawlEnv};
-use vw_policy::{Agent, AgentError};
+use vw_policy::{Agent, AgentError, Learner};
+
+/// The learners with a bundled policy.
+const BUNDLED: [Learner; 2] = Learner::ALL;
 use vw_rl::checkpoint::{MANIFEST_FILE, MODEL_FILE};
 use vw_rl::{
     PpoConfig, RlError, TrainConfig, Trainer, ValidationConfig, WarmStartConfig, find_checkpoint,
@@ -18,7 +21,8 @@ fn assets() -> PathBuf {
     vw_terrain::asset_dir()
 }
 
-/// 3 iterations of 2 envs x 16 steps on stage 1, a checkpoint every 2.
+/// 3 iterations of 2 envs x 16 steps on stage 1, a checkpoint every 2; the residual
+/// learner with a tiny warm start.
 fn tiny(seed: u64) -> TrainConfig {
     TrainConfig {
         seed,
@@ -29,7 +33,7 @@ fn tiny(seed: u64) -> TrainConfig {
             num_steps: 16,
             num_minibatches: 2,
             update_epochs: 2,
-            ..PpoConfig::default()
+            ..TrainConfig::for_learner(Learner::RlResidual).ppo
         },
         warm_start: WarmStartConfig {
             samples: 32,
@@ -43,6 +47,16 @@ fn tiny(seed: u64) -> TrainConfig {
         },
         ..TrainConfig::default()
     }
+}
+
+/// [`tiny`] for the paper's end-to-end learner: no prior, no warm start.
+fn tiny_rl(seed: u64) -> TrainConfig {
+    let mut config = tiny(seed);
+    let rl = TrainConfig::for_learner(Learner::Rl);
+    config.ppo.action_prior = rl.ppo.action_prior;
+    config.ppo.prior_input = rl.ppo.prior_input;
+    config.warm_start.samples = rl.warm_start.samples;
+    config
 }
 
 /// The agent's actions for two copies of the first observation of `stage`'s task `seed`.
@@ -98,6 +112,53 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
 }
 
+/// The paper's learner end to end: it trains, writes a checkpoint, loads as `rl` (and
+/// only as `rl`) and drives, with the network alone between observation and action.
+#[test]
+fn end_to_end_smoke_run_trains_checkpoints_and_drives_as_rl() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = tiny_rl(9);
+    assert_eq!(config.learner().unwrap(), Learner::Rl);
+    let mut trainer = Trainer::new(config, &assets(), dir.path()).unwrap();
+    assert!(trainer.state().warm_start.is_none(), "no planner taught it");
+    trainer.run(&mut no_hook()).unwrap();
+    for r in &trainer.state().log {
+        assert_eq!((r.mean_abs_prior, r.recovery_fraction), (0.0, 0.0), "{r:?}");
+        assert!(r.mean_abs_net_output > 0.0, "{r:?}");
+    }
+    let ck_dir = find_checkpoint(dir.path()).unwrap();
+    let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
+    let latent = vw_swae::FrozenEncoder::load_bundled(&assets())
+        .unwrap()
+        .latent();
+    // Latent, heading error, speed: nothing else.
+    assert_eq!(ck.manifest.obs_dim, latent + 2);
+    let agent = Agent::load_as(&ck_dir, &assets(), Learner::Rl).unwrap();
+    assert_eq!(agent.action_prior(), vw_policy::ActionPrior::None);
+    let a = twin_actions(&agent, 2, 4);
+    assert_eq!(a[0], a[1]);
+    assert!(
+        a[0].iter()
+            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
+    );
+    let err = Agent::load_as(&ck_dir, &assets(), Learner::RlResidual).unwrap_err();
+    assert!(matches!(err, AgentError::WrongLearner { .. }), "{err}");
+}
+
+/// Residual runs log how much of the action is the network's against the prior's, and
+/// how often the prior was recovering.
+#[test]
+fn residual_runs_log_the_network_share_against_the_prior() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::new(tiny(10), &assets(), dir.path()).unwrap();
+    trainer.run(&mut no_hook()).unwrap();
+    for r in &trainer.state().log {
+        // The optimistic planner cruises at 0.3 of top speed: 0.75 in policy units.
+        assert!(r.mean_abs_prior > 0.3, "{r:?}");
+        assert!(r.mean_abs_net_output < r.mean_abs_prior, "{r:?}");
+    }
+}
+
 /// `ppo.tilt_input`: the network takes the roll and pitch too, and the saved policy reads
 /// them back as the run's config says.
 #[test]
@@ -119,9 +180,9 @@ fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
     let a = twin_actions(&agent, 3, 4);
     assert_eq!(a[0], a[1]);
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
-    // The bundled policy predates the field and reads it as false.
+    // The bundled residual predates the field and reads it as false.
     let bundled = load_checkpoint(
-        &vw_policy::bundled_policy_dir(&assets()),
+        &Learner::RlResidual.bundled_dir(&assets()),
         &Default::default(),
     )
     .unwrap();
@@ -402,17 +463,74 @@ fn version_1_checkpoints_load_without_the_prior_input() {
     assert!(err.to_string().contains("version 99"), "{err}");
 }
 
-/// The policy in `assets/policy` loads against the bundled encoder and drives.
+/// Each bundled policy loads under its own name (and not the other's) against the bundled
+/// encoder and drives.
 #[test]
-fn bundled_policy_loads_and_drives() {
-    let dir = vw_policy::bundled_policy_dir(&assets());
-    let agent = Agent::load(&dir, &assets()).unwrap();
-    let a = twin_actions(&agent, 2, 5);
-    assert_eq!(a[0], a[1]);
-    assert!(
-        a[0].iter()
-            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
+fn bundled_policies_load_under_their_names_and_drive() {
+    for learner in BUNDLED {
+        let dir = learner.bundled_dir(&assets());
+        let agent = Agent::load_as(&dir, &assets(), learner).unwrap();
+        assert_eq!(agent.learner().unwrap(), learner);
+        let a = twin_actions(&agent, 2, 5);
+        assert_eq!(a[0], a[1]);
+        assert!(
+            a[0].iter()
+                .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
+        );
+        let other = Learner::ALL.into_iter().find(|&l| l != learner).unwrap();
+        assert!(Agent::load_as(&dir, &assets(), other).is_err());
+    }
+}
+
+/// The labels pin their configs: `rl` is the paper's learner (no prior, no planner as
+/// teacher), `rl_residual` the correction over the recovering optimistic planner; the
+/// defaults are `rl`'s.
+#[test]
+fn learner_labels_pin_the_configs_they_load() {
+    let rl = TrainConfig::for_learner(Learner::Rl);
+    assert_eq!(rl, TrainConfig::default());
+    assert_eq!(rl.ppo.action_prior, vw_policy::ActionPrior::None);
+    assert_eq!(rl.warm_start.samples, 0);
+    assert!(!rl.ppo.tilt_input && !rl.ppo.feeds_prior());
+    assert_eq!(rl.learner().unwrap(), Learner::Rl);
+    let residual = TrainConfig::for_learner(Learner::RlResidual);
+    assert_eq!(
+        residual.ppo.action_prior,
+        vw_policy::ActionPrior::OptimisticRecovery
     );
+    assert!(residual.ppo.feeds_prior());
+    assert_eq!(residual.learner().unwrap(), Learner::RlResidual);
+    // A run with no prior but a planner-cloned warm start is neither.
+    let mut taught = rl.clone();
+    taught.warm_start.samples = 64;
+    assert!(taught.learner().is_err());
+    // The bundled policies were trained with their label's config (the residual's
+    // predates later fields, so its PPO table is compared field by field that matters).
+    let bundled = |l: Learner| {
+        TrainConfig::from_file(
+            l.bundled_dir(&assets())
+                .join(vw_rl::checkpoint::CONFIG_FILE),
+        )
+        .unwrap()
+    };
+    for learner in BUNDLED {
+        let b = bundled(learner);
+        let want = TrainConfig::for_learner(learner);
+        assert_eq!(b.learner().unwrap(), learner);
+        assert_eq!(
+            (
+                b.ppo.action_prior,
+                b.ppo.feeds_prior(),
+                b.warm_start.samples
+            ),
+            (
+                want.ppo.action_prior,
+                want.ppo.feeds_prior(),
+                want.warm_start.samples
+            ),
+            "{learner}"
+        );
+    }
 }
 
 /// Training uses the paper's reward (a failure penalty of 600, not the

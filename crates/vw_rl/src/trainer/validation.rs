@@ -74,8 +74,11 @@ impl Trainer {
             net.clone(),
             self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
             &self.config.ppo.policy(),
+            Some(self.config.warm_start.samples),
         );
-        let factory = vw_eval::LearnedPolicyFactory::new(Arc::new(agent), "rl");
+        // The row is internal (only its numbers are kept); a run that is neither learner
+        // still validates.
+        let factory = vw_eval::LearnedPolicyFactory::new(Arc::new(agent), "candidate");
         let (report, _) = vw_eval::evaluate(&eval, &[&factory], &self.assets, &|| {})
             .map_err(|e| RlError::Training(format!("validation: {e}")))?;
         let stages = &report.approaches[0].stages;
