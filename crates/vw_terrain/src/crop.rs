@@ -279,5 +279,37 @@ fn sample_rows(
             fx += step[0];
             fy += step[1];
         }
+        if let Some(mask) = map.mask() {
+            mask_row(map, mask, grid, r, (lo, hi), reference, off, row);
+        }
+    }
+}
+
+/// Cells of run `lo..hi` of row `r` whose nearest sample is excluded read the off-map
+/// value: the fixed height, or with [`OffMap::Clamp`] the height of the valid sample
+/// nearest to it (the mask's counterpart of clamping onto the map's edge).
+#[allow(clippy::too_many_arguments)]
+fn mask_row(
+    map: &Heightmap,
+    mask: &crate::mask::TerrainMask,
+    grid: &GridFrame,
+    r: usize,
+    (lo, hi): (usize, usize),
+    reference: f32,
+    off: OffMap,
+    row: &mut [f32],
+) {
+    let (nx, ny) = (map.nx(), map.ny());
+    for (c, v) in row.iter_mut().enumerate().take(hi).skip(lo) {
+        let [gx, gy] = grid.at(r, c);
+        let ix = (gx.round().max(0.0) as usize).min(nx - 1);
+        let iy = (gy.round().max(0.0) as usize).min(ny - 1);
+        let i = iy * nx + ix;
+        if !mask.is_valid(i) {
+            *v = match off {
+                OffMap::Height(value) => value,
+                OffMap::Clamp => map.heights()[mask.nearest_valid(i)],
+            } - reference;
+        }
     }
 }

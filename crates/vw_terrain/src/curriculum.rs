@@ -73,7 +73,17 @@ pub fn blend(start: &Heightmap, end: &Heightmap, w: f32) -> Result<Heightmap> {
         .zip(end.heights())
         .map(|(&a, &b)| (1.0 - w) * a + w * b)
         .collect();
-    Heightmap::new(start.nx(), start.ny(), start.extent(), heights)
+    let map = Heightmap::new(start.nx(), start.ny(), start.extent(), heights)?;
+    // A sample excluded from either map stays excluded.
+    match (start.mask(), end.mask()) {
+        (None, None) => Ok(map),
+        (a, b) => {
+            let valid = (0..map.nx() * map.ny())
+                .map(|i| a.is_none_or(|m| m.is_valid(i)) && b.is_none_or(|m| m.is_valid(i)))
+                .collect();
+            map.with_mask(valid)
+        }
+    }
 }
 
 /// Eq. 1 with `I_0` flat at [`FLAT_HEIGHT`]: the stage map of weight `w`.

@@ -109,6 +109,15 @@ pub enum TerrainError {
         /// Why detection failed.
         reason: String,
     },
+    /// A scan file is not in the format its config describes (size, pixel depth), or
+    /// holds no data at all.
+    #[error("scan {origin} is not a usable scan: {reason}")]
+    ScanFormat {
+        /// The scan.
+        origin: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A preset file is not valid TOML for a terrain preset.
     #[error("invalid preset {origin}: {source}")]
     PresetParse {

@@ -1,6 +1,9 @@
 //! The regular height grid every other part of Vertiwheel drives on.
 
+use std::sync::Arc;
+
 use crate::error::{Result, TerrainError};
+use crate::mask::TerrainMask;
 use crate::stats::HeightmapStats;
 
 /// Terrain heights in metres on a regular grid, centred on the origin.
@@ -11,6 +14,10 @@ use crate::stats::HeightmapStats;
 /// `dx = extent_x / (nx - 1)`: the outermost samples lie on the map's edges, as Chrono
 /// places one mesh vertex per image pixel. Between samples the surface is bilinear.
 ///
+/// A map may carry a [`TerrainMask`]: its excluded samples are off the map for every
+/// query that asks whether a point is on it ([`Heightmap::contains`], and so `height_at`,
+/// `gradient_at`, `normal_at`), while their heights stay defined for the physics.
+///
 /// Invariants (checked by every constructor): `nx, ny >= 2`, the extent is finite and
 /// positive, and every height is finite.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +26,7 @@ pub struct Heightmap {
     ny: usize,
     extent: [f32; 2],
     heights: Vec<f32>,
+    mask: Option<Arc<TerrainMask>>,
 }
 
 impl Heightmap {
@@ -45,7 +53,55 @@ impl Heightmap {
             ny,
             extent,
             heights,
+            mask: None,
         })
+    }
+
+    /// The map with samples whose `valid` flag is false excluded (row-major, row 0 at
+    /// minimum y). Fails if the length is wrong or nothing stays valid.
+    pub fn with_mask(mut self, valid: Vec<bool>) -> Result<Self> {
+        let mask = TerrainMask::new(self.nx, self.ny, self.cell_size(), valid)?;
+        self.mask = Some(Arc::new(mask));
+        Ok(self)
+    }
+
+    /// The map without its mask: every sample valid.
+    pub fn without_mask(mut self) -> Self {
+        self.mask = None;
+        self
+    }
+
+    /// The mask, if the map has excluded samples.
+    pub fn mask(&self) -> Option<&TerrainMask> {
+        self.mask.as_deref()
+    }
+
+    /// Row-major index of the sample nearest to `(x, y)` (the point clamped onto the grid).
+    pub fn nearest_index(&self, x: f32, y: f32) -> usize {
+        let [dx, dy] = self.cell_size();
+        let [x0, y0] = self.min_corner();
+        let ix = ((x - x0) / dx).round().clamp(0.0, (self.nx - 1) as f32) as usize;
+        let iy = ((y - y0) / dy).round().clamp(0.0, (self.ny - 1) as f32) as usize;
+        iy * self.nx + ix
+    }
+
+    /// Distance (m) from `(x, y)` to the nearest excluded sample: 0 on an excluded one,
+    /// infinite on a map without exclusions. The map's outer edge is not counted.
+    pub fn clearance(&self, x: f32, y: f32) -> f32 {
+        let Some(mask) = self.mask() else {
+            return f32::INFINITY;
+        };
+        let i = self.nearest_index(x, y);
+        if !mask.is_valid(i) {
+            return 0.0;
+        }
+        match mask.nearest_excluded(i) {
+            None => f32::INFINITY,
+            Some(s) => {
+                let [sx, sy] = self.sample_position(s % self.nx, s / self.nx);
+                (x - sx).hypot(y - sy)
+            }
+        }
     }
 
     /// A flat map at `height` metres.
@@ -137,15 +193,28 @@ impl Heightmap {
         [x0 + ix as f32 * dx, y0 + iy as f32 * dy]
     }
 
-    /// Whether world point `(x, y)` lies on the map (edges included).
+    /// Whether world point `(x, y)` lies on the map (edges included) and its nearest
+    /// sample is not excluded by the mask.
     pub fn contains(&self, x: f32, y: f32) -> bool {
+        self.in_bounds(x, y)
+            && self
+                .mask()
+                .is_none_or(|m| m.is_valid(self.nearest_index(x, y)))
+    }
+
+    /// Whether world point `(x, y)` lies within the grid's extent (edges included),
+    /// whatever the mask says.
+    pub fn in_bounds(&self, x: f32, y: f32) -> bool {
         x.abs() <= 0.5 * self.extent[0] && y.abs() <= 0.5 * self.extent[1]
     }
 
-    /// Applies `f` to every height, keeping the grid. Fails if `f` produces a non-finite value.
+    /// Applies `f` to every height, keeping the grid and the mask. Fails if `f` produces
+    /// a non-finite value.
     pub fn map_heights(&self, mut f: impl FnMut(f32) -> f32) -> Result<Self> {
         let heights = self.heights.iter().map(|&h| f(h)).collect();
-        Self::new(self.nx, self.ny, self.extent, heights)
+        let mut map = Self::new(self.nx, self.ny, self.extent, heights)?;
+        map.mask = self.mask.clone();
+        Ok(map)
     }
 
     /// Bilinear height at world point `(x, y)`, or `None` off the map.
@@ -222,7 +291,20 @@ impl Heightmap {
                     .copied()
             })
             .collect();
-        Self::new(nx, ny, extent, heights)
+        let mut map = Self::new(nx, ny, extent, heights)?;
+        if let Some(mask) = self.mask() {
+            let sub = mask
+                .window(ix0, iy0, nx, ny, map.cell_size())
+                .ok_or_else(|| {
+                    TerrainError::invalid(
+                        "sub_grid",
+                        format!("{nx} x {ny} at ({ix0}, {iy0})"),
+                        "window holds no valid sample",
+                    )
+                })?;
+            map.mask = Some(Arc::new(sub));
+        }
+        Ok(map)
     }
 
     /// The bilinear cell containing `(x, y)` (clamped onto the map).
@@ -357,5 +439,26 @@ mod tests {
         assert_eq!(sub.cell_size(), map.cell_size());
         assert_eq!(sub.get(0, 0), map.get(5, 2));
         assert!(map.sub_grid(15, 0, 11, 5).is_err());
+    }
+
+    #[test]
+    fn excluded_samples_are_off_the_map() {
+        // Exclude the right third of a 2 m x 1 m map.
+        let map = plane(0.0, 0.0, 0.2);
+        let valid: Vec<bool> = (0..map.nx() * map.ny())
+            .map(|i| i % map.nx() < 14)
+            .collect();
+        let map = map.with_mask(valid).unwrap();
+        assert!(map.contains(0.0, 0.0) && map.in_bounds(0.9, 0.0));
+        assert!(!map.contains(0.9, 0.0) && map.height_at(0.9, 0.0).is_none());
+        // Column 14 sits at x = 0.4; (0.0, 0.0) is 0.4 m from it.
+        assert!((map.clearance(0.0, 0.0) - 0.4).abs() < 1e-5);
+        assert_eq!(map.clearance(0.9, 0.3), 0.0);
+        // Blending and cropping keep the mask.
+        let half = crate::interpolate(&map, 0.5).unwrap();
+        assert!(!half.contains(0.9, 0.0));
+        let sub = map.sub_grid(10, 0, 8, 11).unwrap();
+        assert!(sub.mask().is_some_and(|m| m.valid_count() == 4 * 11));
+        assert!(map.sub_grid(15, 0, 5, 5).is_err());
     }
 }

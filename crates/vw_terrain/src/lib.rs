@@ -13,18 +13,23 @@
 //! minimum y (an image's *bottom* row).
 
 mod assets;
+mod cleaned;
 pub mod crop;
 pub mod curriculum;
 mod error;
 pub mod generator;
+mod grid_ops;
 mod heightmap;
 pub mod image_io;
 pub mod inpaint;
+pub mod mask;
 pub mod preset;
 pub mod scan;
+pub mod scan_clean;
 mod stats;
 
 pub use assets::{ASSET_DIR_ENV, asset_dir};
+pub use cleaned::CleanScan;
 pub use crop::{CropConfig, CropSampler, OffMap, Pose2};
 pub use curriculum::{Curriculum, blend, interpolate};
 pub use error::{Result, TerrainError};
@@ -33,6 +38,8 @@ pub use heightmap::Heightmap;
 pub use image_io::{
     BitDepth, GrayImage, HeightRange, ImageGeometry, load_heightmap, save_heightmap,
 };
+pub use mask::TerrainMask;
 pub use preset::{ScanSet, TerrainPreset, TerrainSource};
 pub use scan::{PixelRect, Scan, ScanConfig};
+pub use scan_clean::{CleanConfig, Exclusion};
 pub use stats::HeightmapStats;

@@ -11,6 +11,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::cleaned::CleanScan;
 use crate::curriculum::interpolate;
 use crate::error::{Result, TerrainError};
 use crate::generator::{
@@ -19,6 +20,7 @@ use crate::generator::{
 use crate::heightmap::Heightmap;
 use crate::image_io::{HeightRange, ImageGeometry, load_heightmap};
 use crate::scan::{Scan, ScanConfig};
+use crate::scan_clean::CleanConfig;
 
 /// Where a preset's rugged map comes from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,6 +60,11 @@ pub enum TerrainSource {
         /// Keep only the rock field. Default true.
         #[serde(default = "yes")]
         crop_to_field: bool,
+        /// How mapping artefacts are found and excluded (default: on, see
+        /// [`CleanConfig`]). Excluded pixels are off the map; with `crop_to_field` the map
+        /// is the bounding box of the kept pixels.
+        #[serde(default)]
+        clean: CleanConfig,
     },
 }
 
@@ -165,7 +172,10 @@ impl TerrainPreset {
                 config.validate()
             }
             TerrainSource::Image { geometry, .. } => geometry.validate(),
-            TerrainSource::Scan { config, .. } => config.validate(),
+            TerrainSource::Scan { config, clean, .. } => {
+                config.validate()?;
+                clean.validate()
+            }
         }
     }
 
@@ -207,6 +217,20 @@ impl TerrainPreset {
                 path,
                 config,
                 crop_to_field,
+                clean,
+            } if clean.enabled => {
+                let scan = CleanScan::load(resolve(assets, path), config, clean)?;
+                if *crop_to_field {
+                    scan.rock_field()
+                } else {
+                    scan.heightmap()
+                }
+            }
+            TerrainSource::Scan {
+                path,
+                config,
+                crop_to_field,
+                ..
             } => {
                 let scan = Scan::load(resolve(assets, path), config)?;
                 if *crop_to_field {
@@ -240,18 +264,54 @@ pub struct ScanSet {
     /// How every scan of the set is read.
     #[serde(default)]
     pub config: ScanConfig,
+    /// How every scan of the set is cleaned.
+    #[serde(default)]
+    pub clean: CleanConfig,
 }
 
 impl ScanSet {
     /// The bundled testbed scans.
     pub fn testbed() -> Result<Self> {
-        let text = include_str!("../presets/testbed_scans.toml");
+        Self::from_toml(
+            include_str!("../presets/testbed_scans.toml"),
+            "testbed_scans",
+        )
+    }
+
+    /// Parses scan-set TOML; `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
         let set: Self = toml::from_str(text).map_err(|e| TerrainError::PresetParse {
-            origin: "testbed_scans".into(),
+            origin: origin.to_string(),
             source: Box::new(e),
         })?;
         set.config.validate()?;
+        set.clean.validate()?;
+        if set.files.is_empty() {
+            return Err(TerrainError::invalid(
+                "files",
+                origin,
+                "a scan set needs at least one file",
+            ));
+        }
         Ok(set)
+    }
+
+    /// Reads a scan-set file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| TerrainError::io(path, e))?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// A built-in scan set by name (`testbed`).
+    pub fn builtin(name: &str) -> Result<Self> {
+        match name {
+            "testbed" => Self::testbed(),
+            _ => Err(TerrainError::UnknownPreset {
+                name: name.to_string(),
+                known: "testbed".into(),
+            }),
+        }
     }
 
     /// Full paths of the scans, resolved against `assets`.

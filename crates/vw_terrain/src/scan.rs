@@ -55,6 +55,12 @@ pub struct ScanConfig {
     pub fill_iterations: usize,
     /// Rock field given by hand; `None` detects it. Default `None`.
     pub field: Option<PixelRect>,
+    /// Required image size `[width, height]` in pixels; `None` accepts any. Default
+    /// `[360, 360]` (the testbed format).
+    pub size: Option<[usize; 2]>,
+    /// Require an 8-bit grayscale image (a BMP of another pixel depth, or a 16-bit PNG,
+    /// is an error). Default true.
+    pub eight_bit: bool,
 }
 
 impl Default for ScanConfig {
@@ -73,6 +79,8 @@ impl Default for ScanConfig {
             wall_edge_zone: 0.15,
             fill_iterations: 200,
             field: None,
+            size: Some([360, 360]),
+            eight_bit: true,
         }
     }
 }
@@ -125,36 +133,18 @@ impl Scan {
     /// Loads and fills a scan file.
     pub fn load(path: impl AsRef<Path>, config: &ScanConfig) -> Result<Self> {
         let path = path.as_ref();
-        Self::from_image(&GrayImage::open(path)?, config, &path.display().to_string())
+        Self::from_image(
+            &read_image(path, config)?,
+            config,
+            &path.display().to_string(),
+        )
     }
 
     /// Fills and locates the rock field of an already decoded scan; `origin` names it in errors.
     pub fn from_image(image: &GrayImage, config: &ScanConfig, origin: &str) -> Result<Self> {
         config.validate()?;
-        let field = match config.field {
-            Some(rect)
-                if rect
-                    .col
-                    .checked_add(rect.width)
-                    .is_some_and(|e| e <= image.width())
-                    && rect
-                        .row
-                        .checked_add(rect.height)
-                        .is_some_and(|e| e <= image.height()) =>
-            {
-                rect
-            }
-            Some(rect) => {
-                return Err(TerrainError::NoRockField {
-                    origin: origin.to_string(),
-                    reason: format!("the configured field {rect:?} does not fit the image"),
-                });
-            }
-            None => detect_field(image, config).map_err(|reason| TerrainError::NoRockField {
-                origin: origin.to_string(),
-                reason,
-            })?,
-        };
+        check_format(image, config, origin)?;
+        let field = locate_field(image, config, origin)?;
         // Work in image layout (row 0 = top), then hand over to the heightmap.
         let (w, h) = (image.width(), image.height());
         let range = config.geometry.height_range;
@@ -213,6 +203,82 @@ impl Scan {
         let f = self.field;
         self.map
             .sub_grid(f.col, self.map.ny() - (f.row + f.height), f.width, f.height)
+    }
+}
+
+/// Reads a scan file, refusing a BMP whose pixels are not 8 bits deep when the config
+/// asks for 8-bit scans (the decoder would silently turn a 16- or 24-bit BMP into gray).
+pub(crate) fn read_image(path: &Path, config: &ScanConfig) -> Result<GrayImage> {
+    let bytes = std::fs::read(path).map_err(|e| TerrainError::io(path, e))?;
+    let origin = path.display().to_string();
+    if config.eight_bit && bytes.starts_with(b"BM") && bytes.len() >= 30 {
+        let bits = u16::from_le_bytes([bytes[28], bytes[29]]);
+        if bits != 8 {
+            return Err(TerrainError::ScanFormat {
+                origin,
+                reason: format!("a {bits}-bit BMP; scans are 8-bit grayscale"),
+            });
+        }
+    }
+    GrayImage::decode(&bytes, &origin)
+}
+
+/// Checks a decoded scan against the format the config describes.
+pub(crate) fn check_format(image: &GrayImage, config: &ScanConfig, origin: &str) -> Result<()> {
+    let fail = |reason: String| {
+        Err(TerrainError::ScanFormat {
+            origin: origin.to_string(),
+            reason,
+        })
+    };
+    if let Some([w, h]) = config.size
+        && (image.width(), image.height()) != (w, h)
+    {
+        return fail(format!(
+            "{} x {} px, expected {w} x {h} px",
+            image.width(),
+            image.height()
+        ));
+    }
+    if config.eight_bit && image.depth() != crate::image_io::BitDepth::Eight {
+        return fail("16-bit pixels; scans are 8-bit grayscale".into());
+    }
+    if image.pixels().iter().all(|&p| p == config.no_data_value) {
+        return fail(format!(
+            "every pixel is the no-data value {}",
+            config.no_data_value
+        ));
+    }
+    Ok(())
+}
+
+/// The configured rock field, checked against the image, or the detected one.
+pub(crate) fn locate_field(
+    image: &GrayImage,
+    config: &ScanConfig,
+    origin: &str,
+) -> Result<PixelRect> {
+    let no_field = |reason: String| TerrainError::NoRockField {
+        origin: origin.to_string(),
+        reason,
+    };
+    match config.field {
+        Some(rect)
+            if rect
+                .col
+                .checked_add(rect.width)
+                .is_some_and(|e| e <= image.width())
+                && rect
+                    .row
+                    .checked_add(rect.height)
+                    .is_some_and(|e| e <= image.height()) =>
+        {
+            Ok(rect)
+        }
+        Some(rect) => Err(no_field(format!(
+            "the configured field {rect:?} does not fit the image"
+        ))),
+        None => detect_field(image, config).map_err(no_field),
     }
 }
 
@@ -330,7 +396,11 @@ mod tests {
 
     #[test]
     fn detects_field_and_cuts_the_wall() {
-        let scan = Scan::from_image(&synthetic(), &ScanConfig::default(), "synthetic").unwrap();
+        let config = ScanConfig {
+            size: None,
+            ..ScanConfig::default()
+        };
+        let scan = Scan::from_image(&synthetic(), &config, "synthetic").unwrap();
         assert_eq!(
             scan.field(),
             PixelRect {
@@ -349,9 +419,21 @@ mod tests {
 
     #[test]
     fn empty_scan_has_no_field() {
+        let config = ScanConfig {
+            size: None,
+            ..ScanConfig::default()
+        };
         let img = GrayImage::new(8, 8, BitDepth::Eight, vec![0; 64]).unwrap();
         assert!(matches!(
-            Scan::from_image(&img, &ScanConfig::default(), "blank"),
+            Scan::from_image(&img, &config, "blank"),
+            Err(TerrainError::ScanFormat { .. })
+        ));
+        // Data, but too little of it to make a field.
+        let mut px = vec![0; 64];
+        px[9] = 40;
+        let img = GrayImage::new(8, 8, BitDepth::Eight, px).unwrap();
+        assert!(matches!(
+            Scan::from_image(&img, &config, "speck"),
             Err(TerrainError::NoRockField { .. })
         ));
     }

@@ -194,3 +194,35 @@ fn crop_matches_a_cell_by_cell_reference_anywhere_on_and_off_the_map() {
         "the poses must exercise off-map cells ({off_cells})"
     );
 }
+
+#[test]
+fn excluded_cells_read_as_off_map() {
+    // A 2 m x 2 m map at 0.3 m whose half x > 0.2 is excluded.
+    let map = Heightmap::flat(201, 201, [2.0, 2.0], 0.3).unwrap();
+    let valid = (0..201 * 201).map(|i| i % 201 <= 120).collect();
+    let map = map.with_mask(valid).unwrap();
+    let fill = CropSampler::new(CropConfig {
+        off_map: OffMap::Height(-1.0),
+        ..Default::default()
+    })
+    .unwrap();
+    // Facing +x from x = 0: rows ahead farther than 0.2 m are excluded, the rest is ground.
+    let crop = fill.sample(&map, Pose2::new(0.0, 0.0, 0.0), 0.0).unwrap();
+    for r in 0..N {
+        let (fwd, _) = local(r, N / 2);
+        let v = crop[r * N + N / 2];
+        if fwd > 0.21 {
+            assert_eq!(v, -1.0, "row {r} ({fwd} m ahead)");
+        } else if fwd < 0.19 {
+            assert!((v - 0.3).abs() < 1e-6, "row {r} ({fwd} m ahead): {v}");
+        }
+    }
+    // Clamp reads the nearest valid sample's height: the flat 0.3 m everywhere.
+    let clamp = CropSampler::new(CropConfig {
+        off_map: OffMap::Clamp,
+        ..Default::default()
+    })
+    .unwrap();
+    let crop = clamp.sample(&map, Pose2::new(0.0, 0.0, 0.0), 0.0).unwrap();
+    assert!(crop.iter().all(|&v| (v - 0.3).abs() < 1e-6));
+}

@@ -98,7 +98,12 @@ fn load_preset(bytes: &[u8]) -> Result<(), TerrainError> {
         TerrainSource::ScanPatches { scan_config, .. } => scan_config,
         TerrainSource::RockField { .. } | TerrainSource::Image { .. } => return Ok(()),
     };
-    let scan = Scan::from_image(&synthetic_scan(), config, "fuzz.toml")?;
+    // The synthetic scan is smaller than the testbed format the config may ask for.
+    let config = ScanConfig {
+        size: None,
+        ..config.clone()
+    };
+    let scan = Scan::from_image(&synthetic_scan(), &config, "fuzz.toml")?;
     check_map(&scan.rock_field()?)
 }
 
@@ -159,6 +164,7 @@ fn fuzz_heightmap_images() {
 fn fuzz_scans() {
     let config = ScanConfig {
         fill_iterations: 20,
+        size: None,
         ..ScanConfig::default()
     };
     Fuzz::single("terrain_scan", scan_seeds())
