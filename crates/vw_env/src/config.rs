@@ -4,7 +4,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use vw_sim::{SimConfig, VehicleModel};
-use vw_terrain::{CropConfig, Curriculum, Heightmap, TerrainPreset};
+use vw_terrain::{
+    CleanConfig, CropConfig, Curriculum, Heightmap, ScanConfig, TerrainPreset, TerrainSource,
+};
 
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
@@ -33,6 +35,18 @@ pub enum TerrainChoice {
     PresetFile {
         /// Path to the TOML preset.
         path: PathBuf,
+    },
+    /// A real scan file in the testbed format (or as `config` describes), cleaned and
+    /// cropped to its rock field (a `kind = "scan"` preset with default settings).
+    Scan {
+        /// The scan (BMP or PNG); relative paths resolve against the asset directory.
+        path: PathBuf,
+        /// How to read it. Default: the testbed format.
+        #[serde(default)]
+        config: ScanConfig,
+        /// How its artefacts are excluded. Default: on, see `CleanConfig`.
+        #[serde(default)]
+        clean: CleanConfig,
     },
 }
 
@@ -145,6 +159,22 @@ impl EnvConfig {
             TerrainChoice::RealScan => TerrainPreset::builtin("testbed_scan_19")?,
             TerrainChoice::Preset { name } => TerrainPreset::builtin(name)?,
             TerrainChoice::PresetFile { path } => TerrainPreset::from_file(path)?,
+            TerrainChoice::Scan {
+                path,
+                config,
+                clean,
+            } => TerrainPreset {
+                name: path.display().to_string(),
+                description: String::new(),
+                seed: 0,
+                weight: 1.0,
+                source: TerrainSource::Scan {
+                    path: path.clone(),
+                    config: config.clone(),
+                    crop_to_field: true,
+                    clean: *clean,
+                },
+            },
         };
         preset.weight = self.curriculum.weight(self.stage)?;
         if let Some(seed) = self.terrain_seed {

@@ -27,5 +27,7 @@ pub use info::{ResetInfo, StepInfo, Termination};
 pub use policy::{Policy, PolicyError};
 pub use reward::{RewardConfig, RewardTerms, StepOutcome, TiltBasis};
 pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
-pub use task::{FootprintFit, Task, TaskConfig, footprint_fit, sample_task, wrap_angle};
+pub use task::{
+    FootprintFit, Task, TaskConfig, footprint_fit, goal_range, sample_task, wrap_angle,
+};
 pub use vector::{VecEnv, VecStep};

@@ -12,6 +12,11 @@ use crate::error::{EnvError, Result};
 pub struct TaskConfig {
     /// Straight-line start-to-goal distance range (m). Default `[2.0, 3.0]` (the paper).
     pub goal_distance: [f32; 2],
+    /// Where `goal_distance` does not fit the terrain's valid area (a small real scan),
+    /// tasks take the longest distance `d` that does, drawn from
+    /// `[max(min_goal_distance, d - (hi - lo)), d]`, down to this minimum (m); below it
+    /// is an error. Default 1.0: the smallest cleaned testbed scans fit about 1.2 m.
+    pub min_goal_distance: f32,
     /// Success when the chassis centre is this close to the goal (m). Default 0.3.
     pub success_radius: f32,
     /// The start heading points at the goal plus a uniform error within +/- this (deg).
@@ -19,6 +24,11 @@ pub struct TaskConfig {
     pub heading_noise_deg: f32,
     /// Start and goal keep at least this far from the map's edge (m). Default 0.25.
     pub edge_margin: f32,
+    /// ... and at least this far from samples a terrain mask excludes (m). Default 0.15:
+    /// the vehicle's half width, so a start's footprint lies on the valid area but for
+    /// at most a few centimetres of its ends; with 0.25 the ragged edges and interior
+    /// holes of the cleaned testbed scans left some without a 1 m task.
+    pub exclusion_margin: f32,
     /// A start is valid only if the plane fitted to the ground under the vehicle's
     /// footprint tilts by at most this much (deg). Default 25.
     pub max_start_tilt_deg: f32,
@@ -38,9 +48,11 @@ impl Default for TaskConfig {
     fn default() -> Self {
         Self {
             goal_distance: [2.0, 3.0],
+            min_goal_distance: 1.0,
             success_radius: 0.3,
             heading_noise_deg: 20.0,
             edge_margin: 0.25,
+            exclusion_margin: 0.15,
             max_start_tilt_deg: 25.0,
             max_start_roughness: 0.10,
             footprint: [0.45, 0.3],
@@ -60,6 +72,16 @@ impl TaskConfig {
                 "need 0 < lo <= hi",
             ));
         }
+        if !(self.min_goal_distance.is_finite()
+            && self.min_goal_distance > 0.0
+            && self.min_goal_distance <= lo)
+        {
+            return Err(EnvError::config(
+                "min_goal_distance",
+                self.min_goal_distance,
+                "need 0 < min_goal_distance <= goal_distance[0]",
+            ));
+        }
         let positive = [
             ("success_radius", self.success_radius),
             ("max_start_tilt_deg", self.max_start_tilt_deg),
@@ -74,6 +96,7 @@ impl TaskConfig {
         for (name, v) in [
             ("heading_noise_deg", self.heading_noise_deg),
             ("edge_margin", self.edge_margin),
+            ("exclusion_margin", self.exclusion_margin),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(EnvError::config(name, v, "must be finite and >= 0"));
@@ -102,34 +125,21 @@ impl Task {
     }
 }
 
-/// Draws a valid task on `map`: start and goal inside the margins, `goal_distance` apart,
-/// the start on ground level enough for the vehicle to stand on, facing roughly the goal.
+/// Draws a valid task on `map`: start and goal inside the margins and the valid area,
+/// a distance apart from [`goal_range`], the start on ground level enough for the vehicle
+/// to stand on, facing roughly the goal.
 pub fn sample_task(map: &Heightmap, cfg: &TaskConfig, rng: &mut impl Rng) -> Result<Task> {
     cfg.validate()?;
-    let [ex, ey] = map.extent();
-    let (hx, hy) = (0.5 * ex - cfg.edge_margin, 0.5 * ey - cfg.edge_margin);
-    if hx <= 0.0 || hy <= 0.0 {
-        return Err(EnvError::config(
-            "edge_margin",
-            cfg.edge_margin,
-            "leaves no room on this map",
-        ));
-    }
-    let reach = (2.0 * hx).hypot(2.0 * hy);
-    if reach < cfg.goal_distance[0] {
-        return Err(EnvError::NoValidTask {
-            attempts: 0,
-            reason: "the map is smaller than the goal distance",
-        });
-    }
+    let [lo, hi] = goal_range(map, cfg)?;
+    let area = ValidArea::new(map, cfg)?;
     let noise = cfg.heading_noise_deg.to_radians();
     let mut level_failures = 0;
     for _ in 0..cfg.max_attempts {
-        let start = [rng.random_range(-hx..=hx), rng.random_range(-hy..=hy)];
-        let d = rng.random_range(cfg.goal_distance[0]..=cfg.goal_distance[1]);
+        let start = area.draw_start(rng);
+        let d = rng.random_range(lo..=hi);
         let dir = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
         let goal = [start[0] + d * dir.cos(), start[1] + d * dir.sin()];
-        if goal[0].abs() > hx || goal[1].abs() > hy {
+        if !area.admits(goal) || !area.admits(start) {
             continue;
         }
         let yaw = wrap_angle(dir + rng.random_range(-1.0..=1.0) * noise);
@@ -149,6 +159,148 @@ pub fn sample_task(map: &Heightmap, cfg: &TaskConfig, rng: &mut impl Rng) -> Res
             "no goal fits"
         },
     })
+}
+
+/// Where starts and goals may lie: within `edge_margin` of no map edge and within
+/// `exclusion_margin` of no excluded sample. On a masked map starts are drawn from the
+/// admissible samples (`starts`); on an unmasked one uniformly within the margins.
+struct ValidArea<'a> {
+    map: &'a Heightmap,
+    hx: f32,
+    hy: f32,
+    exclusion: f32,
+    starts: Vec<[f32; 2]>,
+}
+
+impl<'a> ValidArea<'a> {
+    fn new(map: &'a Heightmap, cfg: &TaskConfig) -> Result<Self> {
+        let (margin, exclusion) = (cfg.edge_margin, cfg.exclusion_margin);
+        let [ex, ey] = map.extent();
+        let (hx, hy) = (0.5 * ex - margin, 0.5 * ey - margin);
+        if hx <= 0.0 || hy <= 0.0 {
+            return Err(EnvError::config(
+                "edge_margin",
+                margin,
+                "leaves no room on this map",
+            ));
+        }
+        let mut area = Self {
+            map,
+            hx,
+            hy,
+            exclusion,
+            starts: Vec::new(),
+        };
+        if map.mask().is_some() {
+            area.starts = (0..map.nx() * map.ny())
+                .map(|i| map.sample_position(i % map.nx(), i / map.nx()))
+                .filter(|&p| area.admits(p))
+                .collect();
+        }
+        Ok(area)
+    }
+
+    /// A start candidate: uniform within the margins, or on a masked map an admissible
+    /// sample moved uniformly within its cell (so starts are not tied to the grid).
+    fn draw_start(&self, rng: &mut impl Rng) -> [f32; 2] {
+        if self.map.mask().is_none() || self.starts.is_empty() {
+            return [
+                rng.random_range(-self.hx..=self.hx),
+                rng.random_range(-self.hy..=self.hy),
+            ];
+        }
+        let [dx, dy] = self.map.cell_size();
+        let p = self.starts[rng.random_range(0..self.starts.len())];
+        [
+            p[0] + rng.random_range(-0.5..=0.5) * dx,
+            p[1] + rng.random_range(-0.5..=0.5) * dy,
+        ]
+    }
+
+    fn admits(&self, p: [f32; 2]) -> bool {
+        p[0].abs() <= self.hx
+            && p[1].abs() <= self.hy
+            && (self.map.mask().is_none() || self.map.clearance(p[0], p[1]) >= self.exclusion)
+    }
+}
+
+/// A distance `d` fits when at least this fraction of the probe's (admissible start,
+/// direction) pairs put the goal `d` away inside the valid area: with the default 20 000
+/// attempts that leaves about 200 candidates for the level-start test.
+const MIN_FIT_FRACTION: f32 = 0.01;
+
+/// Step (m) of the search for the longest distance that fits.
+const FIT_STEP: f32 = 0.05;
+
+/// The start-to-goal distance range tasks on `map` draw from: `goal_distance` when its
+/// lower end fits (always so on an unmasked map whose margins' diagonal reaches it),
+/// else the longest distance `d >= min_goal_distance` that fits, as
+/// `[max(min_goal_distance, d - (hi - lo)), d]`. An error when nothing fits.
+pub fn goal_range(map: &Heightmap, cfg: &TaskConfig) -> Result<[f32; 2]> {
+    let area = ValidArea::new(map, cfg)?;
+    let [lo, hi] = cfg.goal_distance;
+    let reach = (2.0 * area.hx).hypot(2.0 * area.hy);
+    if map.mask().is_none() && reach >= lo {
+        return Ok([lo, hi]);
+    }
+    let probe = Probe::new(&area);
+    if probe.fraction(lo) >= MIN_FIT_FRACTION {
+        return Ok([lo, hi]);
+    }
+    let steps = ((lo - cfg.min_goal_distance) / FIT_STEP).floor() as usize;
+    (1..=steps)
+        .map(|k| lo - k as f32 * FIT_STEP)
+        .chain(std::iter::once(cfg.min_goal_distance))
+        .find(|&d| probe.fraction(d) >= MIN_FIT_FRACTION)
+        .map(|d| [cfg.min_goal_distance.max(d - (hi - lo)), d])
+        .ok_or(EnvError::NoValidTask {
+            attempts: 0,
+            reason: "no start/goal pair min_goal_distance apart fits the map's valid area",
+        })
+}
+
+/// A fixed, deterministic set of admissible starts (a lattice over the map) and
+/// directions, for measuring which distances fit without touching any RNG.
+struct Probe<'a> {
+    area: &'a ValidArea<'a>,
+    starts: Vec<[f32; 2]>,
+}
+
+/// Lattice points per axis of the probe, and directions per start.
+const PROBE_LATTICE: usize = 40;
+const PROBE_DIRECTIONS: usize = 24;
+
+impl<'a> Probe<'a> {
+    fn new(area: &'a ValidArea<'a>) -> Self {
+        let at = |k: usize, h: f32| -h + 2.0 * h * (k as f32 + 0.5) / PROBE_LATTICE as f32;
+        let starts = (0..PROBE_LATTICE * PROBE_LATTICE)
+            .map(|k| {
+                [
+                    at(k % PROBE_LATTICE, area.hx),
+                    at(k / PROBE_LATTICE, area.hy),
+                ]
+            })
+            .filter(|&p| area.admits(p))
+            .collect();
+        Self { area, starts }
+    }
+
+    /// Fraction of the (admissible lattice point, direction) pairs whose goal `d` away
+    /// is admissible too (0 without admissible points).
+    fn fraction(&self, d: f32) -> f32 {
+        let hits = self
+            .starts
+            .iter()
+            .flat_map(|s| {
+                (0..PROBE_DIRECTIONS).map(move |j| {
+                    let a = std::f32::consts::TAU * j as f32 / PROBE_DIRECTIONS as f32;
+                    [s[0] + d * a.cos(), s[1] + d * a.sin()]
+                })
+            })
+            .filter(|&g| self.area.admits(g))
+            .count();
+        hits as f32 / (self.starts.len() * PROBE_DIRECTIONS).max(1) as f32
+    }
 }
 
 /// The ground under a vehicle footprint, summarised by a least-squares plane.
@@ -246,6 +398,40 @@ mod tests {
                     || ((w - a) / std::f32::consts::TAU).fract().abs() > 1.0 - 1e-4
             );
         }
+    }
+
+    #[test]
+    fn masked_maps_keep_tasks_in_the_valid_area_and_shorten_them_to_fit() {
+        // A 3 m x 3 m flat map of which only a 2.0 m x 1.0 m rectangle is valid.
+        let map = Heightmap::flat(151, 151, [3.0, 3.0], 0.0).unwrap();
+        let valid = (0..151 * 151)
+            .map(|i| {
+                let p = map.sample_position(i % 151, i / 151);
+                p[0].abs() <= 1.0 && p[1].abs() <= 0.5
+            })
+            .collect();
+        let map = map.with_mask(valid).unwrap();
+        let cfg = TaskConfig::default();
+        // Margins leave 1.7 m x 0.7 m (diagonal 1.84 m): 2 m does not fit, 1.5 m does.
+        let [lo, hi] = goal_range(&map, &cfg).unwrap();
+        assert!(lo == 1.0 && (1.5..1.84).contains(&hi), "{lo} {hi}");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..25 {
+            let t = sample_task(&map, &cfg, &mut rng).unwrap();
+            assert!((lo..=hi).contains(&t.distance()), "{}", t.distance());
+            for p in [[t.start.x, t.start.y], t.goal] {
+                assert!(map.contains(p[0], p[1]) && map.clearance(p[0], p[1]) >= 0.15);
+            }
+        }
+        // Nothing fits when the minimum is above what the area allows.
+        let strict = TaskConfig {
+            min_goal_distance: 1.99,
+            ..cfg
+        };
+        assert!(matches!(
+            goal_range(&map, &strict),
+            Err(EnvError::NoValidTask { attempts: 0, .. })
+        ));
     }
 
     #[test]
