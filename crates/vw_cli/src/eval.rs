@@ -58,6 +58,12 @@ pub struct EvalArgs {
     /// The policy `rl_residual` means; default the bundled one, `<assets>/policy_residual`.
     #[arg(long)]
     residual_policy: Option<PathBuf>,
+    /// Evaluate on each of these terrains instead of the env config's, comma-separated:
+    /// scan files (.bmp/.png, cleaned), scan sets or presets (.toml), built-in names
+    /// (`testbed`: the 13 bundled scans). One report per terrain in `--out/<name>/` and
+    /// a summary in `--out/summary.md`.
+    #[arg(long, value_delimiter = ',')]
+    terrain: Vec<String>,
 }
 
 /// `"POSITION_M,YAW_DEG"`, e.g. `0.01,1`; the range check is `StartJitter::validate`'s.
@@ -153,6 +159,15 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
                 ),
             },
         }
+    }
+    if !args.terrain.is_empty() {
+        return crate::eval_terrain::run_terrains(
+            &config,
+            &args.terrain,
+            &approaches,
+            assets,
+            &args.out,
+        );
     }
     run_eval(&config, &approaches, assets, &args.out)
 }

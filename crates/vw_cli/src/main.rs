@@ -5,6 +5,7 @@ mod bench_clock;
 mod bench_env;
 mod bench_ppo;
 mod eval;
+mod eval_terrain;
 mod reproduce;
 mod sim;
 mod swae;

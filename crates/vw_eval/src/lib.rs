@@ -9,6 +9,7 @@ mod evaluate;
 mod jitter;
 mod paper;
 mod report;
+mod terrain_set;
 mod trial;
 
 pub use approach::{LearnedPolicyFactory, Naive, Optimistic, OptimisticRecovery, PolicyFactory};
@@ -20,4 +21,8 @@ pub use evaluate::{
 pub use jitter::StartJitter;
 pub use paper::{PAPER_BEST_REWARD, PAPER_TABLE, PaperCell, paper_cell};
 pub use report::{ReportFiles, csv, markdown, write_report};
+pub use terrain_set::{
+    TaskLengths, TerrainCase, TerrainResult, evaluate_terrains, terrain_summary_csv,
+    terrain_summary_markdown, write_terrain_reports,
+};
 pub use trial::{TrialResult, run_repeat, run_trial};
