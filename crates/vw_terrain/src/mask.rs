@@ -164,13 +164,13 @@ mod tests {
             seed[y * nx + x] = true;
         }
         let near = nearest_seed(nx, ny, [1.0, 1.0], &seed);
-        for i in 0..nx * ny {
+        for (i, &s) in near.iter().enumerate() {
             let (x, y) = ((i % nx) as f32, (i / nx) as f32);
             let best = seeds
                 .iter()
                 .map(|&(sx, sy)| (x - sx as f32).hypot(y - sy as f32))
                 .fold(f32::INFINITY, f32::min);
-            let s = near[i] as usize;
+            let s = s as usize;
             let got = (x - (s % nx) as f32).hypot(y - (s / nx) as f32);
             assert!((got - best).abs() < 1e-4, "sample {i}: {got} vs {best}");
         }

@@ -165,7 +165,7 @@ pub(crate) fn classify(
         .map(|i| curv[i])
         .collect();
     let typical = median(&mut in_field).unwrap_or(0.0);
-    if !(typical >= cfg.min_curvature) {
+    if typical < cfg.min_curvature {
         return Err(format!(
             "the field is too flat for rock: median curvature {typical:.4} m, at least {} m \
              needed (min_curvature)",
