@@ -25,6 +25,9 @@ pub enum EvalError {
     /// An approach name that is not known.
     #[error("unknown approach `{0}`: use optimistic, naive, rl or a policy file")]
     UnknownApproach(String),
+    /// A trial's recording could not be made or written.
+    #[error("recording: {0}")]
+    Record(String),
     /// A configuration value is out of range.
     #[error("invalid eval config `{field}`: {reason}")]
     InvalidConfig {

@@ -11,7 +11,7 @@ use crate::approach::PolicyFactory;
 use crate::error::{EvalError, Result};
 use crate::jitter::StartJitter;
 use crate::paper::{PaperCell, paper_cell};
-use crate::trial::{TrialResult, run_repeat};
+use crate::trial::{TrialObserver, TrialResult, run_observed};
 
 /// What to evaluate. Defaults: the paper's protocol, 4 stages x 25 trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -230,6 +230,47 @@ pub fn evaluate(
     assets: &Path,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(EvalReport, Vec<(usize, Heightmap)>)> {
+    evaluate_recorded(config, approaches, assets, progress, None)
+}
+
+/// Which run of the evaluation a trial is.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct TrialKey {
+    /// Approach name.
+    pub approach: String,
+    /// 1-based stage.
+    pub stage: usize,
+    /// Task index within the stage.
+    pub index: usize,
+    /// Run of the task (0: the task as drawn).
+    pub repeat: usize,
+    /// The env's reset seed.
+    pub seed: u64,
+}
+
+/// A trial's observer that also finishes the record once the trial is over.
+pub trait TrialRecording: TrialObserver + Send {
+    /// Called once with the trial's result; an error stops the evaluation.
+    fn finish(
+        self: Box<Self>,
+        result: &TrialResult,
+    ) -> std::result::Result<(), Box<dyn std::error::Error + Send + Sync>>;
+}
+
+/// Decides which trials are recorded and makes their recordings.
+pub trait TrialRecorder: Sync {
+    /// A recording for the trial `key` on `terrain`, or `None` to leave it unrecorded.
+    fn start(&self, key: &TrialKey, terrain: &Heightmap) -> Option<Box<dyn TrialRecording + '_>>;
+}
+
+/// [`evaluate`], with the trials that `recorder` picks watched and recorded.
+pub fn evaluate_recorded(
+    config: &EvalConfig,
+    approaches: &[&dyn PolicyFactory],
+    assets: &Path,
+    progress: &(dyn Fn() + Sync),
+    recorder: Option<&dyn TrialRecorder>,
+) -> Result<(EvalReport, Vec<(usize, Heightmap)>)> {
     config.validate()?;
     let started = std::time::Instant::now();
     let mut terrains = Vec::with_capacity(config.stages.len());
@@ -253,14 +294,29 @@ pub fn evaluate(
                     let (i, repeat) = (run / config.repeats, run % config.repeats);
                     let mut env = RockCrawlEnv::with_terrain(env_cfg.clone(), &terrain)?;
                     let mut policy = approach.make();
-                    let result = run_repeat(
+                    let key = TrialKey {
+                        approach: out.name.clone(),
+                        stage,
+                        index: i,
+                        repeat,
+                        seed: config.trial_seed(stage, i),
+                    };
+                    let mut recording = recorder.and_then(|r| r.start(&key, &terrain));
+                    let result = run_observed(
                         &mut env,
                         policy.as_mut(),
                         i,
-                        config.trial_seed(stage, i),
+                        key.seed,
                         repeat,
                         &config.start_jitter,
+                        recording
+                            .as_deref_mut()
+                            .map(|r| r as &mut dyn TrialObserver),
                     );
+                    if let (Some(rec), Ok(r)) = (recording, &result) {
+                        rec.finish(r)
+                            .map_err(|e| EvalError::Record(e.to_string()))?;
+                    }
                     progress();
                     result
                 })

@@ -16,7 +16,8 @@ pub use approach::{LearnedPolicyFactory, Naive, Optimistic, OptimisticRecovery, 
 pub use common::{CommonSuccesses, CommonTilt, PairedDifference, TiltDifference, common_successes};
 pub use error::{EvalError, Result};
 pub use evaluate::{
-    ApproachResult, EvalConfig, EvalReport, ExpectedSuccesses, StageResult, evaluate,
+    ApproachResult, EvalConfig, EvalReport, ExpectedSuccesses, StageResult, TrialKey,
+    TrialRecorder, TrialRecording, evaluate, evaluate_recorded,
 };
 pub use jitter::StartJitter;
 pub use paper::{PAPER_BEST_REWARD, PAPER_TABLE, PaperCell, paper_cell};
@@ -25,4 +26,4 @@ pub use terrain_set::{
     TaskLengths, TerrainCase, TerrainResult, evaluate_terrains, terrain_summary_csv,
     terrain_summary_markdown, write_terrain_reports,
 };
-pub use trial::{TrialResult, run_repeat, run_trial};
+pub use trial::{TrialObserver, TrialResult, run_observed, run_repeat, run_trial};

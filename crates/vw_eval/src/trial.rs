@@ -3,7 +3,10 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use vw_env::{Policy, ResetOptions, RockCrawlEnv, Step, Task, Termination, sample_task};
+use vw_env::{
+    Action, Observation, Policy, ResetInfo, ResetOptions, RockCrawlEnv, Step, Task, Termination,
+    sample_task,
+};
 
 use crate::error::Result;
 use crate::jitter::StartJitter;
@@ -50,6 +53,15 @@ pub struct TrialResult {
     pub path: Vec<(f32, f32)>,
 }
 
+/// Watches a trial as it runs (recordings): the reset, then every control step. It sees
+/// the environment after each, so it can read the simulator's bodies.
+pub trait TrialObserver {
+    /// After the reset: the first observation and the task.
+    fn reset(&mut self, env: &RockCrawlEnv, obs: &Observation, info: &ResetInfo);
+    /// After each control step: the action the policy chose and what came of it.
+    fn step(&mut self, env: &RockCrawlEnv, action: Action, step: &Step);
+}
+
 /// Runs `policy` on `env` from `reset(seed)` until the episode terminates or truncates.
 pub fn run_trial(
     env: &mut RockCrawlEnv,
@@ -70,6 +82,19 @@ pub fn run_repeat(
     repeat: usize,
     jitter: &StartJitter,
 ) -> Result<TrialResult> {
+    run_observed(env, policy, index, seed, repeat, jitter, None)
+}
+
+/// [`run_repeat`], with `observer` (if any) told of the reset and of every step.
+pub fn run_observed(
+    env: &mut RockCrawlEnv,
+    policy: &mut dyn Policy,
+    index: usize,
+    seed: u64,
+    repeat: usize,
+    jitter: &StartJitter,
+    mut observer: Option<&mut dyn TrialObserver>,
+) -> Result<TrialResult> {
     let options = if repeat == 0 {
         ResetOptions::default()
     } else {
@@ -84,6 +109,9 @@ pub fn run_repeat(
         }
     };
     let (mut obs, info) = env.reset(Some(seed), options)?;
+    if let Some(o) = observer.as_deref_mut() {
+        o.reset(env, &obs, &info);
+    }
     policy.reset();
     let mut sums = Sums::new((info.position[0], info.position[1]));
     loop {
@@ -100,6 +128,9 @@ pub fn run_repeat(
             }
         };
         let step = env.step(action)?;
+        if let Some(o) = observer.as_deref_mut() {
+            o.step(env, action, &step);
+        }
         sums.add(&step);
         if step.terminated || step.truncated {
             let end = TrialEnd {

@@ -32,7 +32,7 @@ pub use error::{Result, SimError};
 pub use fault::{FaultConfig, SimFault};
 pub use script::{CommandScript, Segment};
 pub use sim::Simulator;
-pub use state::{DriveCommand, VehicleState};
+pub use state::{BodyPose, DriveCommand, VehicleState};
 pub use surface::TerrainSurface;
 pub use surface_dispatcher::SurfaceDispatcher;
 pub use terrain_collider::{TerrainColliderConfig, TerrainShape};

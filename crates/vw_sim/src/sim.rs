@@ -10,7 +10,7 @@ use crate::config::SimConfig;
 use crate::controller::{SpeedController, SteeringServo};
 use crate::error::{Result, SimError};
 use crate::fault::SimFault;
-use crate::state::{DriveCommand, VehicleState};
+use crate::state::{BodyPose, DriveCommand, VehicleState};
 use crate::surface_dispatcher::SurfaceDispatcher;
 use crate::terrain_collider::TerrainShape;
 use crate::vehicle::{Vehicle, kinematics};
@@ -392,6 +392,30 @@ impl Simulator {
             flipped: tilt > self.config.flip_tilt_deg.to_radians(),
             on_map: self.terrain.contains(pos.x, pos.y),
         })
+    }
+
+    /// The poses of all nine bodies (chassis, axles, wheels), chassis first; for
+    /// recordings. A body missing from the world is a fault, as in [`Self::state`].
+    pub fn body_poses(&self) -> Result<Vec<BodyPose>> {
+        let vehicle = self.vehicle()?;
+        let world = &self.world.0;
+        vehicle
+            .bodies()
+            .map(|(name, h)| {
+                let body = world.bodies.get(h).ok_or_else(|| {
+                    SimError::Fault(SimFault::NonFinite {
+                        body: name.to_string(),
+                        time: self.time(),
+                    })
+                })?;
+                let k = kinematics(body);
+                Ok(BodyPose {
+                    name,
+                    position: k.position,
+                    rotation: k.rotation,
+                })
+            })
+            .collect()
     }
 
     /// Runs `n` physics steps under the held command (benchmarks).

@@ -5,6 +5,19 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SimError};
 use crate::vehicle_model::VehicleModel;
 
+/// Where one of the vehicle's rigid bodies is: its name (`chassis`, `axle fl`..`axle rr`,
+/// `wheel fl`..`wheel rr`), position (m, world frame) and orientation quaternion
+/// `[x, y, z, w]`. For recordings of episodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BodyPose {
+    /// Body name.
+    pub name: &'static str,
+    /// Centre of mass frame origin (m, world frame).
+    pub position: [f32; 3],
+    /// Orientation quaternion `[x, y, z, w]`.
+    pub rotation: [f32; 4],
+}
+
 /// A drive command in physical units, held for one control step.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct DriveCommand {
