@@ -6,7 +6,9 @@ mod colormap;
 mod error;
 mod font;
 mod relief;
+mod replay_gif;
 
 pub use colormap::Colormap;
 pub use error::VizError;
 pub use relief::{Overlay, ReliefFigure};
+pub use replay_gif::{ReplayOptions, ReplayTrack, replay_frames, save_replay_gif};

@@ -136,6 +136,18 @@ impl<'a> ReliefFigure<'a> {
             })
     }
 
+    /// The map drawn.
+    pub(crate) fn map(&self) -> &'a Heightmap {
+        self.map
+    }
+
+    /// The hill-shaded relief alone, `pw x ph` RGB pixels (row 0 = maximum y), on the
+    /// figure's height range.
+    pub(crate) fn shade_pixels(&self, pw: u32, ph: u32) -> Vec<u8> {
+        let (lo, hi) = self.range();
+        self.shade(pw, ph, lo, hi)
+    }
+
     fn range(&self) -> (f32, f32) {
         let (lo, hi) = self
             .height_range
