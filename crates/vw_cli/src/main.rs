@@ -5,8 +5,10 @@ mod bench_clock;
 mod bench_env;
 mod bench_ppo;
 mod eval;
+mod export;
 mod eval_terrain;
 mod reproduce;
+mod ros;
 mod sim;
 mod swae;
 mod terrain;
@@ -45,6 +47,11 @@ enum Command {
     Bench(bench::BenchCommand),
     /// Evaluate approaches over the paper's stages and trials (Table I).
     Eval(eval::EvalArgs),
+    /// Export an end-to-end policy as one ONNX graph with its deployment parameters.
+    Export(export::ExportArgs),
+    /// The policy and the simulator on the V4W's ROS 1 topics (built with `--features ros`).
+    #[command(subcommand)]
+    Ros(ros::RosCommand),
     /// The whole pipeline: terrains, encoder, PPO with curriculum, Table I (the main job).
     Reproduce(reproduce::ReproduceArgs),
     /// Train the PPO policy through the curriculum (checkpoints, --resume).
@@ -91,6 +98,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => sim::run(cmd, &assets),
         Command::Bench(cmd) => bench::run(cmd, &assets),
         Command::Eval(args) => eval::run(&args, &assets),
+        Command::Export(args) => export::run(&args, &assets),
+        Command::Ros(cmd) => ros::run(cmd, &assets),
         Command::Swae(cmd) => swae::run(cmd, &assets),
         Command::Train(args) => train::run(&args, &assets),
         Command::Reproduce(args) => reproduce::run(&args, &assets),

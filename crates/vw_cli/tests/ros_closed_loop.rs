@@ -1,0 +1,251 @@
+//! `vw ros sim` and `vw ros drive` in a closed loop over Debian's roscore on loopback
+//! (`ROS_IP` / `ROS_HOSTNAME` = 127.0.0.1). Built and run with `--features ros`; needs
+//! `roscore` on the PATH (`apt-get install ros-core`; CI installs it).
+//!
+//! 1. The bundled policy (`rl` when `assets/policy` holds one, else the residual) reaches
+//!    the goal on at least 4 of the first 5 stage-2 trials that the same policy solves in
+//!    the in-process environment (`vw eval`'s tasks and code).
+//! 2. With the map publisher stopped mid-run, the node commands zero within the map age
+//!    limit (plus one decision period) and logs why.
+
+#![cfg(feature = "ros")]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::{BufRead, BufReader, Read};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, Termination};
+use vw_policy::{ActionPrior, Agent, LearnedPolicy};
+
+const VW: &str = env!("CARGO_BIN_EXE_vw");
+
+fn assets() -> PathBuf {
+    vw_terrain::asset_dir()
+}
+
+/// The bundled `rl` policy if there is one, else the bundled residual.
+fn bundled_policy() -> PathBuf {
+    let e2e = assets().join("policy");
+    let end_to_end = Agent::load(&e2e, &assets())
+        .map(|a| a.action_prior() == ActionPrior::None)
+        .unwrap_or(false);
+    let residual = assets().join("policy_residual");
+    if end_to_end || !residual.exists() {
+        e2e
+    } else {
+        residual
+    }
+}
+
+/// A roscore on its own port, killed on drop.
+struct Master {
+    child: Child,
+    uri: String,
+}
+
+impl Master {
+    /// Each test its own `offset`, so tests running at once get different ports.
+    fn start(offset: u16) -> Self {
+        let port = 20_000 + (std::process::id() % 10_000) as u16 * 2 + offset;
+        let child = Command::new("roscore")
+            .args(["-p", &port.to_string()])
+            .env("ROS_IP", "127.0.0.1")
+            .env("ROS_HOSTNAME", "127.0.0.1")
+            .env(
+                "ROS_HOME",
+                std::env::temp_dir().join(format!("vw-ros-{port}")),
+            )
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("roscore not found: apt-get install ros-core");
+        let t = Instant::now();
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                t.elapsed() < Duration::from_secs(60),
+                "roscore did not start"
+            );
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        // The master answers before its parameter server is seeded.
+        std::thread::sleep(Duration::from_secs(2));
+        Self {
+            child,
+            uri: format!("http://127.0.0.1:{port}"),
+        }
+    }
+
+    fn command(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(VW);
+        c.args(args)
+            .env("ROS_MASTER_URI", &self.uri)
+            .env("ROS_IP", "127.0.0.1")
+            .env("ROS_HOSTNAME", "127.0.0.1")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        c
+    }
+}
+
+impl Drop for Master {
+    fn drop(&mut self) {
+        terminate(&mut self.child);
+    }
+}
+
+/// SIGTERM (the node writes its statistics on the way out), then SIGKILL after 5 s.
+fn terminate(child: &mut Child) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(5) {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+fn output_of(child: &mut Child) -> String {
+    let mut text = String::new();
+    if let Some(mut o) = child.stdout.take() {
+        let _ = o.read_to_string(&mut text);
+    }
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut text);
+    }
+    text
+}
+
+/// One episode through ROS: the simulator on `trial`, then the drive node; the sim's
+/// result and the drive node's log.
+fn ros_episode(
+    master: &Master,
+    policy: &Path,
+    trial: usize,
+    extra: &[&str],
+) -> (serde_json::Value, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let result = dir.path().join("result.json");
+    let trial = trial.to_string();
+    let mut args = vec!["ros", "sim", "--stage", "2", "--trial", &trial];
+    args.extend_from_slice(&["--result", result.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    let mut sim = master.command(&args).spawn().unwrap();
+    // The simulator says when it has set /use_sim_time and advertised its topics.
+    let mut lines = BufReader::new(sim.stderr.take().unwrap()).lines();
+    let ready = lines
+        .by_ref()
+        .any(|l| l.is_ok_and(|l| l.contains("vw ros sim: ready")));
+    assert!(
+        ready,
+        "the simulator did not start: {}",
+        output_of(&mut sim)
+    );
+    std::thread::spawn(move || lines.for_each(drop));
+    let mut drive = master
+        .command(&["ros", "drive", "--policy", policy.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    let status = loop {
+        if let Some(s) = sim.try_wait().unwrap() {
+            break s;
+        }
+        if t.elapsed() > Duration::from_secs(120) {
+            terminate(&mut sim);
+            panic!("the simulated episode did not end in 120 s");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    terminate(&mut drive);
+    let log = output_of(&mut drive);
+    assert!(
+        status.success(),
+        "vw ros sim failed: {}\ndrive: {log}",
+        output_of(&mut sim)
+    );
+    let text = std::fs::read_to_string(&result).unwrap();
+    (serde_json::from_str(&text).unwrap(), log)
+}
+
+/// The first `n` stage-2 trials the policy solves in the in-process environment.
+fn solved_trials(policy: &Path, n: usize) -> Vec<usize> {
+    let agent = Arc::new(Agent::load(policy, &assets()).unwrap());
+    let eval = vw_eval::EvalConfig::default();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(2), &assets()).unwrap();
+    let mut solved = Vec::new();
+    for trial in 0..25 {
+        let mut p = LearnedPolicy::new(Arc::clone(&agent), "policy");
+        let (mut obs, _) = env
+            .reset(Some(eval.trial_seed(2, trial)), ResetOptions::default())
+            .unwrap();
+        p.reset();
+        loop {
+            let s = env.step(p.act(&obs).unwrap()).unwrap();
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                if s.info.termination == Some(Termination::Goal) {
+                    solved.push(trial);
+                }
+                break;
+            }
+        }
+        if solved.len() == n {
+            break;
+        }
+    }
+    assert_eq!(
+        solved.len(),
+        n,
+        "the policy solves only {solved:?} of 25 stage-2 trials"
+    );
+    solved
+}
+
+#[test]
+fn ros_closed_loop_reaches_the_goal_on_stage_2_tasks_the_env_solves() {
+    let policy = bundled_policy();
+    let trials = solved_trials(&policy, 5);
+    let master = Master::start(0);
+    let mut goals = 0;
+    for &trial in &trials {
+        let (r, log) = ros_episode(&master, &policy, trial, &[]);
+        println!("trial {trial}: {r}");
+        if r["outcome"] == "goal" {
+            goals += 1;
+        } else {
+            println!("drive log: {log}");
+        }
+    }
+    assert!(
+        goals >= 4,
+        "{goals} of 5 trials {trials:?} reached the goal through ROS"
+    );
+}
+
+#[test]
+fn ros_a_stopped_map_publisher_stops_the_vehicle_within_the_age_limit() {
+    let policy = bundled_policy();
+    let master = Master::start(1);
+    let (r, log) = ros_episode(&master, &policy, 0, &["--stop-map-after", "1.0"]);
+    println!("{r}");
+    let last_map = r["last_map_s"].as_f64().expect("the map was stopped");
+    let stopped = r["stopped_s"]
+        .as_f64()
+        .expect("the node stopped the vehicle");
+    // Default map age limit 0.6 s, plus one 0.1 s decision period and transport.
+    assert!(stopped - last_map <= 0.6 + 0.1 + 0.05, "{r}");
+    assert!(
+        stopped - last_map >= 0.5,
+        "stopped before the map was stale: {r}"
+    );
+    assert!(log.contains("elevation map is"), "{log}");
+}
