@@ -16,7 +16,7 @@ use vw_terrain::{ScanSet, TerrainPreset};
 pub fn terrain_cases(items: &[String], assets: &Path) -> Result<Vec<TerrainCase>> {
     let mut cases = Vec::new();
     for item in items.iter().map(|s| s.trim()).filter(|s| !s.is_empty()) {
-        let path = PathBuf::from(item);
+        let path = from_cwd(item)?;
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
@@ -64,6 +64,18 @@ pub fn terrain_cases(items: &[String], assets: &Path) -> Result<Vec<TerrainCase>
         bail!("--terrain names `{}` twice", w[0]);
     }
     Ok(cases)
+}
+
+/// A file named on the command line is the user's, relative to the working directory
+/// (the env config resolves relative paths against the asset directory, which suits
+/// paths written in config files); one that is not there relative to it is left as
+/// given, so `terrain/testbed/scan_19.bmp` still finds the bundled scan.
+fn from_cwd(item: &str) -> Result<PathBuf> {
+    let path = PathBuf::from(item);
+    if path.is_relative() && path.exists() {
+        return std::path::absolute(&path).with_context(|| format!("--terrain {item}"));
+    }
+    Ok(path)
 }
 
 fn stem(path: &Path) -> String {

@@ -196,3 +196,26 @@ fn errors_print_the_message_and_causes_and_a_backtrace_only_when_asked() {
         assert!(text.contains("\n\nbacktrace:\n"), "{text}");
     }
 }
+
+#[test]
+fn eval_terrain_reads_a_scan_path_relative_to_the_working_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = vw_terrain::asset_dir().join("terrain/testbed/scan_19.bmp");
+    std::fs::copy(scan, dir.path().join("mine.bmp")).unwrap();
+    let run = |terrain: &str| {
+        Command::new(env!("CARGO_BIN_EXE_vw"))
+            .args(["eval", "--approach", "optimistic", "--trials", "2"])
+            .args(["--stages", "1", "--terrain", terrain, "--out", "eval"])
+            .current_dir(dir.path())
+            .output()
+            .expect("vw runs")
+    };
+    let text = ok(&run("mine.bmp"));
+    assert!(text.contains("mine"), "{text}");
+    assert!(dir.path().join("eval/mine/report.md").exists());
+    // Not there relative to the working directory: the error names the path.
+    let missing = run("absent.bmp");
+    assert!(!missing.status.success());
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(err.contains("absent.bmp"), "{err}");
+}

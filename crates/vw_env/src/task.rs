@@ -435,6 +435,22 @@ mod tests {
     }
 
     #[test]
+    fn a_minimum_goal_distance_above_the_range_is_refused_by_name() {
+        for min in [2.5, 0.0, f32::NAN] {
+            let cfg = TaskConfig {
+                min_goal_distance: min,
+                ..TaskConfig::default()
+            };
+            let err = cfg.validate().unwrap_err().to_string();
+            assert!(
+                err.contains("min_goal_distance") && err.contains("goal_distance[0]"),
+                "{err}"
+            );
+        }
+        assert!(TaskConfig::default().validate().is_ok());
+    }
+
+    #[test]
     fn impossible_tasks_are_errors() {
         let map = Heightmap::flat(11, 11, [1.0, 1.0], 0.0).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(0);

@@ -4,7 +4,8 @@ Usage: ablation_rows.py RUN_DIR... where each RUN_DIR is a `docs/results/ablatio
 holding `report.json` (25 tasks, one run), `repeats10.json` and `heldout100.json` written
 with `--approach rl,optimistic,naive`. Prints, per run, the rl policy's successes,
 expected successes, held-out successes, held-out stage 3; 4 roll/pitch and stage-1 time,
-then its stage 3; 4 roll/pitch on common ground (with the planners' in brackets).
+then its stage 3; 4 roll/pitch on common ground (with the planners' in brackets), or
+"(not in this report)" for reports older than the common-ground table.
 """
 import json, os, sys
 
@@ -31,6 +32,10 @@ print()
 for run in sys.argv[1:]:
     cells = []
     for d in (load(run, "repeats10.json"), load(run, "heldout100.json")):
+        if any("common_successes" not in d[s] for s in (3, 4)):
+            # Reports written before the common-ground table existed.
+            cells.append("(not in this report)")
+            continue
         c = [d[s]["common_successes"]["tilt"] for s in (3, 4)]
         mine = "; ".join(tilt(x["rl"]) for x in c)
         others = "; ".join(", ".join(tilt(x[a]) for a in ("optimistic", "naive")) for x in c)
