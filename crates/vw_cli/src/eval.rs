@@ -8,9 +8,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use vw_env::EnvConfig;
 use vw_eval::LearnedPolicyFactory;
-use vw_eval::{
-    EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, evaluate, write_report,
-};
+use vw_eval::{EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, write_report};
 use vw_planners::PlannersConfig;
 use vw_policy::{Agent, Learner};
 
@@ -64,10 +62,14 @@ pub struct EvalArgs {
     /// a summary in `--out/summary.md`.
     #[arg(long, value_delimiter = ',')]
     terrain: Vec<String>,
+    /// Record every trial as a rerun recording, `--out/recordings/stage<k>_<approach>_<i>.rrd`
+    /// (needs Python with the pinned rerun-sdk: see `vw replay` and the README).
+    #[arg(long, conflicts_with = "terrain")]
+    record: bool,
 }
 
 /// `"POSITION_M,YAW_DEG"`, e.g. `0.01,1`; the range check is `StartJitter::validate`'s.
-fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitter, String> {
+pub fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitter, String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [position, yaw] = parts.as_slice() else {
         return Err(format!(
@@ -169,6 +171,9 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
             &args.out,
         );
     }
+    if args.record {
+        return run_eval_recorded(&config, &approaches, assets, &args.out);
+    }
     run_eval(&config, &approaches, assets, &args.out)
 }
 
@@ -179,12 +184,57 @@ pub fn run_eval(
     assets: &Path,
     out: &Path,
 ) -> Result<()> {
+    evaluate_and_report(config, approaches, assets, out, None)
+}
+
+/// [`run_eval`], every trial recorded into `out/recordings/` (episode files during the
+/// evaluation, converted to `.rrd` in one Python process after it).
+pub fn run_eval_recorded(
+    config: &EvalConfig,
+    approaches: &[&dyn PolicyFactory],
+    assets: &Path,
+    out: &Path,
+) -> Result<()> {
+    let dir = out.join("recordings");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    // The converter starts now, so its Python start-up and each trial's conversion
+    // overlap the evaluation.
+    let converter = vw_record::StreamConverter::start()?;
+    let recorder = vw_record::EvalRecorder::new(&dir, |_| true).with_converter(converter);
+    evaluate_and_report(config, approaches, assets, out, Some(&recorder))?;
+    let t0 = std::time::Instant::now();
+    let rrds = recorder.finish().context("writing the rerun recordings")?;
+    let bytes: u64 = rrds
+        .iter()
+        .filter_map(|r| std::fs::metadata(r).ok())
+        .map(|m| m.len())
+        .sum();
+    println!(
+        "wrote {} rerun recordings to {} ({:.1} MB, {:.2} MB per trial; {:.1} s after the \
+         evaluation); open one with `rerun FILE.rrd`",
+        rrds.len(),
+        dir.display(),
+        bytes as f64 / 1e6,
+        bytes as f64 / 1e6 / rrds.len().max(1) as f64,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn evaluate_and_report(
+    config: &EvalConfig,
+    approaches: &[&dyn PolicyFactory],
+    assets: &Path,
+    out: &Path,
+    recorder: Option<&dyn vw_eval::TrialRecorder>,
+) -> Result<()> {
     let total = (config.trials * config.repeats * config.stages.len() * approaches.len()) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} trials  {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let (report, terrains) = evaluate(config, approaches, assets, &|| bar.inc(1))?;
+    let (report, terrains) =
+        vw_eval::evaluate_recorded(config, approaches, assets, &|| bar.inc(1), recorder)?;
     bar.finish_and_clear();
     println!("evaluated {total} trials in {:.1} s", report.wall_time_s);
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

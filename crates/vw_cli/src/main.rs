@@ -7,6 +7,8 @@ mod bench_ppo;
 mod eval;
 mod eval_terrain;
 mod export;
+mod record;
+mod replay;
 mod reproduce;
 mod ros;
 mod sim;
@@ -54,6 +56,8 @@ enum Command {
     Ros(ros::RosCommand),
     /// The whole pipeline: terrains, encoder, PPO with curriculum, Table I (the main job).
     Reproduce(reproduce::ReproduceArgs),
+    /// Drive one trial of an evaluation again and record it (rerun .rrd, GIF).
+    Replay(replay::ReplayArgs),
     /// Train the PPO policy through the curriculum (checkpoints, --resume).
     Train(train::TrainArgs),
     /// Pretrain, evaluate and benchmark the SWAE elevation encoder.
@@ -101,6 +105,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export(args) => export::run(&args, &assets),
         Command::Ros(cmd) => ros::run(cmd, &assets),
         Command::Swae(cmd) => swae::run(cmd, &assets),
+        Command::Replay(args) => replay::run(&args, &assets),
         Command::Train(args) => train::run(&args, &assets),
         Command::Reproduce(args) => reproduce::run(&args, &assets),
     }

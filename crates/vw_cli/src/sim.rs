@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use serde::Serialize;
+use vw_record::{DriveRecorder, EpisodeMeta};
 use vw_sim::{
     CommandScript, Corner, SimConfig, SimError, Simulator, TerrainShape, VehicleModel, VehicleState,
 };
@@ -98,6 +99,13 @@ pub struct DriveArgs {
     /// Output directory.
     #[arg(long, default_value = "runs/sim")]
     out: PathBuf,
+    /// Also write the drive as a rerun recording, `--out/drive.rrd` (needs Python with the
+    /// pinned rerun-sdk; see the README).
+    #[arg(long)]
+    record: bool,
+    /// Also write an animated top-down replay, `--out/drive.gif`.
+    #[arg(long)]
+    gif: bool,
     #[command(flatten)]
     sim: SimOptions,
 }
@@ -167,12 +175,31 @@ struct DriveSummary {
     fault: Option<String>,
 }
 
+/// What a recorded drive is (the vehicle's shape and control step come from the sim).
+fn drive_meta(a: &DriveArgs, start: &VehicleState) -> EpisodeMeta {
+    EpisodeMeta {
+        source: "sim".into(),
+        approach: a.commands.clone(),
+        start: [start.position[0], start.position[1], start.yaw],
+        ..vw_record::trial_meta(&vw_eval::TrialKey {
+            approach: a.commands.clone(),
+            stage: 0,
+            index: 0,
+            repeat: 0,
+            seed: 0,
+        })
+    }
+}
+
 fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
     let map = load_terrain(&a.terrain, assets)?;
     let script = CommandScript::preset_or_file(&a.commands)?;
     let cfg = a.sim.config()?;
     let mut sim = Simulator::new(&map, a.sim.model()?, cfg)?;
     let start = sim.spawn(parse_start(a.start.as_deref(), &map)?)?;
+    let mut recorder = (a.record || a.gif)
+        .then(|| DriveRecorder::new(drive_meta(a, &start), &sim, &start))
+        .transpose()?;
     let mut states = vec![start];
     let t0 = std::time::Instant::now();
     let mut fault = None;
@@ -182,6 +209,9 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
             Ok(s) => {
                 commands.push(cmd);
                 states.push(s);
+                if let Some(r) = recorder.as_mut() {
+                    r.step(&sim, [cmd.speed, cmd.steering], &s)?;
+                }
                 // Off the course the vehicle only falls: end the drive there.
                 if !s.on_map {
                     break;
@@ -197,6 +227,24 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
     let wall_s = t0.elapsed().as_secs_f64();
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    if let Some(r) = recorder {
+        let end = states.last().unwrap_or(&start);
+        let how = match (&fault, end.flipped, end.on_map) {
+            (Some(f), _, _) => format!("fault: {f}"),
+            (None, true, _) => "rolled_over".into(),
+            (None, false, false) => "off_map".into(),
+            (None, false, true) => "script_end".into(),
+        };
+        let outputs = crate::record::Outputs {
+            rrd: a.record,
+            gif: a.gif,
+            gif_stride: 1,
+            keep_episode: false,
+        };
+        for f in crate::record::write_outputs(&r.finish(&how), &a.out, "drive", &outputs)? {
+            println!("wrote {}", f.display());
+        }
+    }
     let csv = a.out.join("trajectory.csv");
     write_csv(&csv, &states, &commands)?;
     let end = states.last().unwrap_or(&start);

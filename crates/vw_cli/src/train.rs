@@ -118,6 +118,9 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         );
     }
     let log_path = out.join("train_log.csv");
+    // TensorBoard event files beside the CSV, one record per iteration, flushed, so
+    // `tensorboard --logdir <run>/tb` follows the run as it goes.
+    let mut events = vw_record::EventWriter::create(&out.join("tb"))?;
     trainer.run(&mut |state: &TrainerState| {
         if let Some(v) = state.validations.last()
             && v.iteration == state.iteration
@@ -160,7 +163,10 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         // The CSV is rewritten every iteration so a killed run keeps its log; a failed
         // write stops the run (the checkpoint of this iteration is already written).
         std::fs::write(&log_path, IterationRecord::csv(&state.log))
-            .map_err(|e| format!("writing {}: {e}", log_path.display()).into())
+            .map_err(|e| format!("writing {}: {e}", log_path.display()))?;
+        events
+            .scalars(r.global_step, &tensorboard_scalars(r))
+            .map_err(|e| e.to_string().into())
     })?;
     bar.finish_and_clear();
     let state = trainer.state();
@@ -193,6 +199,22 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         summary.best_mean_return_per_stage
     );
     Ok(summary)
+}
+
+/// One iteration's curves as TensorBoard scalars, named as in `train_log.csv` (cleanrl's
+/// `charts/...` and `losses/...` names), the empty (undefined) ones left out.
+fn tensorboard_scalars(r: &IterationRecord) -> Vec<(&'static str, f32)> {
+    IterationRecord::CSV_HEADER
+        .split(',')
+        .zip(
+            r.csv_line()
+                .split(',')
+                .map(str::to_owned)
+                .collect::<Vec<_>>(),
+        )
+        .filter(|(name, _)| !matches!(*name, "iteration" | "global_step"))
+        .filter_map(|(name, value)| value.parse::<f32>().ok().map(|v| (name, v)))
+        .collect()
 }
 
 /// What `summary.json` holds.
