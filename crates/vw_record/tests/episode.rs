@@ -8,8 +8,7 @@ use std::path::Path;
 use vw_env::{EnvConfig, RockCrawlEnv};
 use vw_eval::{Optimistic, PolicyFactory, StartJitter, TrialKey, run_observed};
 use vw_record::{
-    BODY_NAMES, EpisodeRecord, EpisodeRecorder, read_episode, replay_gif, trial_meta,
-    write_episode,
+    BODY_NAMES, EpisodeRecord, EpisodeRecorder, read_episode, replay_gif, trial_meta, write_episode,
 };
 
 fn assets() -> std::path::PathBuf {
@@ -59,8 +58,15 @@ fn a_recorded_trial_is_the_trial() {
     // Wheels sit about half a wheelbase from the chassis centre, not at it.
     let f = &record.frames[0];
     let d = (f.bodies[5][0] - f.bodies[0][0]).hypot(f.bodies[5][1] - f.bodies[0][1]);
-    assert!(d > 0.1 && d < 0.3, "front-left wheel {d} m from the chassis");
-    let progress = record.term_names.iter().position(|n| n == "progress").unwrap();
+    assert!(
+        d > 0.1 && d < 0.3,
+        "front-left wheel {d} m from the chassis"
+    );
+    let progress = record
+        .term_names
+        .iter()
+        .position(|n| n == "progress")
+        .unwrap();
     for s in &record.steps {
         assert!((s.terms.iter().sum::<f32>() - s.reward).abs() < 1e-3);
         assert!(s.terms[progress].is_finite());
