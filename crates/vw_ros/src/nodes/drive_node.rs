@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::convert::{goal, grid_layer, seconds, twist, vehicle};
 use super::msgs::{geometry_msgs, grid_map_msgs, nav_msgs};
@@ -181,6 +181,13 @@ fn state_key(d: &Decision) -> String {
 
 /// Runs the node until ROS shuts down or `max_wall_s` passes; returns its latencies.
 pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
+    if !(config.rate_hz.is_finite() && config.rate_hz > 0.0 && config.rate_hz <= 1000.0) {
+        return Err(crate::error::RosError::Invalid {
+            field: "rate_hz",
+            value: config.rate_hz.to_string(),
+            reason: "decisions per second must be in (0, 1000]",
+        });
+    }
     super::init("vw_drive")?;
     let inputs = Arc::new(Mutex::new(Inputs::default()));
     let _subs = subscribe(config, &inputs)?;
@@ -196,8 +203,9 @@ pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
         config.cmd_topic,
         config.rate_hz
     );
-    let rate = rosrust::rate(config.rate_hz);
+    let period_s = 1.0 / config.rate_hz;
     let started = Instant::now();
+    let mut next_s = seconds(rosrust::now()) + period_s;
     let mut stats = DriveStats::default();
     let mut last_key = String::new();
     let mut last_map: Option<Instant> = None;
@@ -236,11 +244,30 @@ pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
             }
             last_key = key;
         }
-        rate.sleep();
+        sleep_until(next_s, started, config.max_wall_s);
+        // A fixed cadence, as the policy was trained at; after a jump of the clock (a
+        // restarted simulator) start again from now rather than catch up.
+        next_s += period_s;
+        let now_s = seconds(rosrust::now());
+        if !(now_s - period_s..=now_s + period_s).contains(&next_s) {
+            next_s = now_s + period_s;
+        }
     }
     if let Some(path) = &config.stats {
         std::fs::write(path, stats.to_json())
             .map_err(|e| ros_err(&format!("writing {}", path.display()), e))?;
     }
     Ok(stats)
+}
+
+/// Sleeps until ROS time `until_s`, waking every 2 ms of wall time to check for shutdown
+/// and the wall limit: under `use_sim_time` ROS time stops when the clock's publisher
+/// does, and the node must still exit (and write its statistics).
+fn sleep_until(until_s: f64, started: Instant, max_wall_s: Option<f64>) {
+    while rosrust::is_ok()
+        && seconds(rosrust::now()) < until_s
+        && !max_wall_s.is_some_and(|m| started.elapsed().as_secs_f64() > m)
+    {
+        std::thread::sleep(Duration::from_millis(2));
+    }
 }
