@@ -11,6 +11,7 @@ use vw_terrain::Pose2;
 
 use crate::config::{ConfigArgs, check_terrain_files, resolve_assets};
 use crate::errors::{Kind, env_err, err};
+use crate::latent::{LatentBounds, Observer};
 use crate::render::{Background, DEFAULT_PIXELS_PER_METRE, Scene};
 
 /// `(crop, heading_error, speed)`: the crop a `(size, size)` float32 array that owns the
@@ -154,14 +155,19 @@ pub fn frame<'py>(
 #[derive(Debug)]
 pub struct Env {
     inner: RockCrawlEnv,
+    observer: Observer,
     background: Option<Background>,
     trail: Vec<[f32; 2]>,
 }
 
 #[pymethods]
 impl Env {
+    /// `obs_mode`: `"dict"` (crop, heading error, speed) or `"latent"` (the frozen SWAE
+    /// latent of the `rl` policy in `latent_policy`, default the bundled one, then heading
+    /// error and speed).
     #[new]
-    #[pyo3(signature = (stage=None, terrain=None, terrain_seed=None, episode_seconds=None, config_toml=None, assets=None))]
+    #[pyo3(signature = (stage=None, terrain=None, terrain_seed=None, episode_seconds=None, config_toml=None, assets=None, obs_mode="dict", latent_policy=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         stage: Option<i64>,
@@ -170,6 +176,8 @@ impl Env {
         episode_seconds: Option<f32>,
         config_toml: Option<String>,
         assets: Option<PathBuf>,
+        obs_mode: &str,
+        latent_policy: Option<PathBuf>,
     ) -> PyResult<Self> {
         let args = ConfigArgs {
             stage,
@@ -179,17 +187,19 @@ impl Env {
             config_toml,
         };
         let (cfg, assets) = prepare(&args, assets)?;
+        let observer = Observer::new(obs_mode, latent_policy, &assets, cfg.crop.size)?;
         let inner = py
             .detach(|| RockCrawlEnv::new(cfg, &assets))
             .map_err(|e| env_err("cannot build the environment", &e))?;
         Ok(Self {
             inner,
+            observer,
             background: None,
             trail: Vec::new(),
         })
     }
 
-    /// Starts an episode: `(crop, heading_error, speed, info)`. `seed` reseeds the env's
+    /// Starts an episode: `(obs, info)`, `obs` as the mode gives it (see `new`). `seed` reseeds the env's
     /// RNG (None continues its stream); `start=(x, y, yaw)` with `goal=(x, y)` fixes the
     /// task instead of sampling one.
     #[pyo3(signature = (seed=None, start=None, goal=None))]
@@ -199,7 +209,7 @@ impl Env {
         seed: Option<u64>,
         start: Option<(f32, f32, f32)>,
         goal: Option<(f32, f32)>,
-    ) -> PyResult<(PyObs<'py>, Bound<'py, PyDict>)> {
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let task = match (start, goal) {
             (Some((x, y, yaw)), Some((gx, gy))) => Some(Task {
                 start: Pose2::new(x, y, yaw),
@@ -219,29 +229,27 @@ impl Env {
             .map_err(|e| env_err("reset failed", &e))?;
         self.trail.clear();
         self.trail.push([info.position[0], info.position[1]]);
-        let size = self.inner.config().crop.size;
-        Ok((obs_to_py(py, obs, size)?, reset_info_to_py(py, &info)?))
+        Ok((self.observer.one(py, obs)?, reset_info_to_py(py, &info)?))
     }
 
     /// One control step with `[speed, steering]` (clipped to [-1, 1]; NaN is an
-    /// `ActionError`): `(crop, heading_error, speed, reward, terminated, truncated, info)`.
+    /// `ActionError`): `(obs, reward, terminated, truncated, info)`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         speed: f32,
         steering: f32,
-    ) -> PyResult<(PyObs<'py>, f32, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(Bound<'py, PyAny>, f32, bool, bool, Bound<'py, PyDict>)> {
         let env = &mut self.inner;
         let step = py
             .detach(|| env.step([speed, steering]))
             .map_err(|e| env_err("step failed", &e))?;
         let p = step.info.position;
         self.trail.push([p[0], p[1]]);
-        let size = self.inner.config().crop.size;
         let info = step_info_to_py(py, &step.info)?;
         Ok((
-            obs_to_py(py, step.obs, size)?,
+            self.observer.one(py, step.obs)?,
             step.reward,
             step.terminated,
             step.truncated,
@@ -252,6 +260,11 @@ impl Env {
     /// `{heading_error: (lo, hi), speed: (lo, hi), crop: (lo, hi), crop_size: n}`.
     fn observation_bounds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         bounds_to_py(py, &self.inner.observation_space())
+    }
+
+    /// The latent row's `(low, high)` in latent mode, None in dict mode.
+    fn latent_bounds<'py>(&self, py: Python<'py>) -> Option<LatentBounds<'py>> {
+        self.observer.bounds(py, &self.inner.observation_space())
     }
 
     /// A top-down `(H, W, 3)` uint8 image: terrain, goal, start, path, vehicle.

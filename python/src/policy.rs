@@ -145,6 +145,47 @@ impl Policy {
         Ok(PyArray1::from_slice(py, action))
     }
 
+    /// The policy's input row for one observation before its normaliser
+    /// (`vw_policy::FeatureExtractor`: `[latent, heading_error, speed]`, then the prior's
+    /// action for `rl_residual`, then roll and pitch with `ppo.tilt_input`). Steps the
+    /// prior's controller like `act` does, so call `reset` first for a fresh episode.
+    #[allow(clippy::needless_pass_by_value)]
+    #[pyo3(signature = (crop, heading_error, speed, roll=0.0, pitch=0.0))]
+    fn features<'py>(
+        &mut self,
+        py: Python<'py>,
+        crop: PyReadonlyArray2<'py, f32>,
+        heading_error: f32,
+        speed: f32,
+        roll: f32,
+        pitch: f32,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let n = self.crop_size;
+        if crop.shape() != [n, n] {
+            return Err(err(
+                Kind::Observation,
+                format!("crop must have shape ({n}, {n}), got {:?}", crop.shape()),
+            ));
+        }
+        let obs = Observation {
+            heading_error,
+            speed,
+            roll,
+            pitch,
+            crop: crop.as_array().iter().copied().collect(),
+        };
+        let one = std::slice::from_ref(&obs);
+        let prior = unlocked(&mut self.priors)
+            .means(one)
+            .map_err(|e| rl_err("cannot run the action prior", &AgentError::Prior(e)))?;
+        let row = self
+            .agent
+            .features()
+            .features(one, &prior)
+            .map_err(|e| rl_err("cannot compute the features", &e))?;
+        Ok(PyArray1::from_vec(py, row))
+    }
+
     /// Cells per side of the elevation crop it takes.
     #[getter]
     fn crop_size(&self) -> usize {

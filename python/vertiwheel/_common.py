@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Mapping, Optional, Union
+from typing import Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 from gymnasium import spaces
@@ -84,6 +84,28 @@ def observation_space(bounds: Mapping[str, Any]) -> spaces.Dict:
             "speed": box("speed", (1,)),
         }
     )
+
+
+def env_observation_space(
+    bounds: Mapping[str, Any], latent: Optional[Tuple[np.ndarray, np.ndarray]]
+) -> spaces.Space:
+    """The single-env space: the ``Dict`` (``latent`` None) or the latent row's ``Box``
+    (``(low, high)`` from the core: the standardised latent unbounded, then heading error
+    and speed with their bounds)."""
+    if latent is None:
+        return observation_space(bounds)
+    low, high = latent
+    return spaces.Box(low=low, high=high, shape=low.shape, dtype=np.float32)
+
+
+def latent_policy_path(latent_policy: Optional[PathLike]) -> Optional[str]:
+    """The policy directory whose encoder the latent mode uses (None: the bundled one)."""
+    if latent_policy is None:
+        return None
+    path = Path(latent_policy)
+    if not path.is_dir():
+        raise _core.AssetError(f"latent_policy={str(latent_policy)!r} is not a directory")
+    return str(path)
 
 
 def action_space() -> spaces.Box:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional, SupportsFloat, Tuple
+from typing import Any, Dict, Optional, SupportsFloat, Tuple, Union
 
 import gymnasium as gym
 import numpy as np
@@ -13,13 +13,14 @@ from ._common import (
     action_space,
     check_seed,
     check_stage,
-    observation_space,
+    env_observation_space,
+    latent_policy_path,
     read_config,
     reset_options,
     resolve_assets,
 )
 
-Obs = Dict[str, np.ndarray]
+Obs = Union[Dict[str, np.ndarray], np.ndarray]
 
 
 class RockCrawlEnv(gym.Env):
@@ -28,8 +29,12 @@ class RockCrawlEnv(gym.Env):
     Observation (``Dict``): ``crop`` the 64 x 64 elevation crop around the vehicle
     (float32, metres relative to the ground under it; row 0 ahead, column 0 left),
     ``heading_error`` (1,) the angle to the goal (rad, + = left), ``speed`` (1,) the speed
-    along the heading (m/s). Action: ``Box(-1, 1, (2,))`` ``[speed, steering]``, clipped;
-    NaN raises ``ActionError``.
+    along the heading (m/s). With ``obs_mode="latent"`` it is instead the paper's
+    observation (docs/OBSERVATION.md): ``Box((66,), float32)`` holding the frozen SWAE
+    latent of the crop (64 values, standardised, unbounded), then ``heading_error`` and
+    ``speed``, encoded in Rust with the encoder the bundled ``rl`` policy was trained on.
+    Action: ``Box(-1, 1, (2,))`` ``[speed, steering]``, clipped; NaN raises
+    ``ActionError``.
 
     ``terminated`` on reaching the goal (0.3 m), rolling over or leaving the map;
     ``truncated`` at the 15 s time limit (the env truncates itself: no ``TimeLimit``
@@ -57,6 +62,11 @@ class RockCrawlEnv(gym.Env):
         assets: data directory (default ``$VW_ASSET_DIR``, else the package's copy).
         render_mode: None or "rgb_array" (a top-down ``(H, W, 3)`` uint8 image).
         pixels_per_metre: render resolution (200: a 3.1 m course is 620 px wide).
+        obs_mode: ``"dict"`` (default; crop, heading_error, speed) or ``"latent"`` (the
+            66-value row above); anything else is a ``ConfigError``.
+        latent_policy: with ``obs_mode="latent"``, a ``vw train`` policy directory whose
+            encoder to use (checked against the checksum it recorded); default the
+            bundled ``rl`` policy's (``<assets>/policy``, encoder ``<assets>/swae``).
 
     Seeding: ``reset(seed=s)`` gives exactly the Rust ``RockCrawlEnv::reset(Some(s))``
     episode; ``reset()`` continues the env's stream. The first reset without a seed draws
@@ -76,6 +86,8 @@ class RockCrawlEnv(gym.Env):
         assets: Optional[PathLike] = None,
         render_mode: Optional[str] = None,
         pixels_per_metre: float = 200.0,
+        obs_mode: str = "dict",
+        latent_policy: Optional[PathLike] = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _core.ConfigError(
@@ -89,10 +101,15 @@ class RockCrawlEnv(gym.Env):
             episode_seconds=None if episode_seconds is None else float(episode_seconds),
             config_toml=config_toml,
             assets=resolve_assets(assets),
+            obs_mode=str(obs_mode),
+            latent_policy=latent_policy_path(latent_policy),
         )
+        self.obs_mode = str(obs_mode)
         self.render_mode = render_mode
         self.pixels_per_metre = float(pixels_per_metre)
-        self.observation_space = observation_space(self._core.observation_bounds())
+        self.observation_space = env_observation_space(
+            self._core.observation_bounds(), self._core.latent_bounds()
+        )
         self.action_space = action_space()
         self._rust_seeded = False
 
@@ -114,9 +131,9 @@ class RockCrawlEnv(gym.Env):
         if rust_seed is None and not self._rust_seeded:
             rust_seed = int(self.np_random.integers(0, 2**63))
         kwargs = reset_options(options)
-        (crop, heading, speed), info = self._core.reset(rust_seed, **kwargs)
+        obs, info = self._core.reset(rust_seed, **kwargs)
         self._rust_seeded = True
-        return _obs(crop, heading, speed), info
+        return self._obs(obs), info
 
     def step(
         self, action: Any
@@ -126,10 +143,8 @@ class RockCrawlEnv(gym.Env):
             raise _core.ActionError(
                 f"action must have shape (2,) ([speed, steering]), got shape {a.shape}"
             )
-        (crop, heading, speed), reward, terminated, truncated, info = self._core.step(
-            float(a[0]), float(a[1])
-        )
-        return _obs(crop, heading, speed), float(reward), terminated, truncated, info
+        obs, reward, terminated, truncated, info = self._core.step(float(a[0]), float(a[1]))
+        return self._obs(obs), float(reward), terminated, truncated, info
 
     def render(self) -> Optional[np.ndarray]:
         if self.render_mode != "rgb_array":
@@ -152,8 +167,15 @@ class RockCrawlEnv(gym.Env):
         """The full environment configuration as TOML."""
         return self._core.config_toml()
 
+    def _obs(self, obs: Any) -> Obs:
+        """The core's observation as the mode returns it (the latent row is already an
+        array)."""
+        if self.obs_mode == "latent":
+            return obs
+        return _obs(*obs)
 
-def _obs(crop: np.ndarray, heading: float, speed: float) -> Obs:
+
+def _obs(crop: np.ndarray, heading: float, speed: float) -> Dict[str, np.ndarray]:
     return {
         "crop": crop,
         "heading_error": np.array([heading], dtype=np.float32),

@@ -122,5 +122,35 @@ class Policy:
             None if pitch is None else float(pitch),
         )
 
+    def features(
+        self,
+        obs: Mapping[str, Any],
+        *,
+        roll: Optional[float] = None,
+        pitch: Optional[float] = None,
+    ) -> np.ndarray:
+        """The policy's input row for one ``RockCrawlEnv`` observation, before its
+        observation normaliser (``vw_policy::FeatureExtractor``): for ``rl`` the 66
+        values ``[SWAE latent, heading_error, speed]`` that ``obs_mode="latent"``
+        returns. An ``rl_residual`` row also holds the prior's action, whose controller
+        steps as in ``act``.
+
+        Raises:
+            ObservationError: as ``act``.
+        """
+        for key in ("crop", "heading_error", "speed"):
+            if key not in obs:
+                raise _core.ObservationError(f"the observation has no {key!r}")
+        crop = np.ascontiguousarray(obs["crop"], dtype=np.float32)
+        if crop.ndim != 2:
+            raise _core.ObservationError(f"obs['crop'] must be 2-D, got shape {crop.shape}")
+        return self._core.features(
+            crop,
+            _scalar(obs, "heading_error"),
+            _scalar(obs, "speed"),
+            0.0 if roll is None else float(roll),
+            0.0 if pitch is None else float(pitch),
+        )
+
     def __repr__(self) -> str:
         return f"Policy(path={self.path!r}, learner={self.learner!r})"

@@ -123,6 +123,11 @@ impl Agent {
         Learner::of(self.prior, self.teacher_samples)
     }
 
+    /// How it turns observations into its input rows (before the normaliser).
+    pub fn features(&self) -> &FeatureExtractor {
+        &self.features
+    }
+
     /// Cells of the square elevation crop it takes (`size * size`).
     pub fn crop_len(&self) -> usize {
         self.features.encoder().crop_len()
