@@ -14,7 +14,8 @@ docs/SCALE_OUT.md.
 Writes ``<out>/checkpoint`` (the algorithm, after every ``--checkpoint-every``
 iterations and at the end), ``<out>/curriculum.json`` beside it (the curriculum's state)
 and ``<out>/summary.json`` (per iteration: env steps, steps/s, return, stage, success
-rate; per runner: the transitions its vector env stepped since it started).
+rate; per runner: the transitions its vector env stepped since it started, and its
+OpenMP, torch and Rust thread counts).
 """
 
 from __future__ import annotations
@@ -54,13 +55,14 @@ def build(args: argparse.Namespace) -> Any:
     from ray.rllib.algorithms.algorithm import Algorithm
 
     from vertiwheel.curriculum import DEFAULT_WINDOW, Curriculum
-    from vertiwheel.rllib import check_cpu_plan, curriculum_callback, ppo_config, set_stage
+    from vertiwheel.rllib import check_cpu_plan, curriculum_callback, ppo_config, register, set_stage
 
     out = Path(args.out)
     runner_cpus = float(args.runner_threads if args.runner_cpus is None else args.runner_cpus)
     if args.address is None:
         check_cpu_plan(args.num_cpus, args.driver_cpus, args.num_env_runners, runner_cpus)
     if args.resume:
+        register()
         algo = Algorithm.from_checkpoint(str((out / "checkpoint").resolve()))
         state = json.loads((out / "curriculum.json").read_text(encoding="utf-8"))
         curriculum = None if state is None else Curriculum.from_state(state)
@@ -123,7 +125,7 @@ def main() -> None:
     args = parse_args()
     import torch
 
-    from vertiwheel.rllib import init_local_ray, runner_steps
+    from vertiwheel.rllib import init_local_ray, runner_steps, runner_threads
 
     torch.set_num_threads(max(1, int(args.driver_cpus)))
     init_local_ray(args.num_cpus, address=args.address)
@@ -147,6 +149,7 @@ def main() -> None:
         if algo.iteration % args.checkpoint_every == 0 or algo.iteration == args.iterations:
             save(algo, out)
     summary["runners"] = [{"worker_index": i, "env_steps": s} for i, s in runner_steps(algo)]
+    summary["runner_threads"] = runner_threads(algo)
     summary["final_iteration"] = int(algo.iteration)
     summary_path.write_text(json.dumps(summary, indent=1), encoding="utf-8")
     print(f"runners: {summary['runners']}")

@@ -65,6 +65,21 @@ def test_two_runners_train_checkpoint_and_restore(tmp_path: Path) -> None:
     assert all(r["env_steps"] >= 450 for r in summary["runners"]), summary["runners"]
 
 
+def test_runners_get_distinct_seeds() -> None:
+    from ray.rllib.env.env_context import EnvContext
+
+    from vertiwheel.rllib import make_env
+
+    firsts = []
+    for w in (1, 2):
+        ctx = EnvContext({"num_envs": 3, "obs_mode": "latent"}, worker_index=w)
+        env = make_env(ctx)
+        obs, _ = env.reset(seed=7 + w)  # what RLlib's runner w passes with seed=7
+        firsts.extend(obs)
+    rows = {tuple(r.round(5)) for r in firsts}
+    assert len(rows) == 6, "six environments, six different first states"
+
+
 def sampled_episodes(mode: str) -> list:
     """Complete episodes of a local SingleAgentEnvRunner on the native vector env with
     1 s episodes (10 steps), random actions."""

@@ -4,8 +4,9 @@ alone does not import this module. ``python/examples/train_rllib.py`` is the com
 around it and docs/SCALE_OUT.md the guide.
 
 Each env runner steps one native vector env (``RockCrawlVectorEnv``, latent
-observations, its own Rust thread pool) made by ``gym.make_vec`` in
-``VECTOR_ENTRY_POINT`` mode with ``autoreset_mode="next_step"``: RLlib's
+observations, its own Rust thread pool) made by ``make_env`` (``gym.make_vec`` of
+``vertiwheel/RockCrawl-v0``, RLlib's ``VECTOR_ENTRY_POINT`` mode) with
+``autoreset_mode="next_step"``: RLlib's
 ``SingleAgentEnvRunner`` treats the observation returned by the step after an episode's
 end as the next episode's reset and never reads ``final_obs``, which is Gymnasium's
 next-step rule; the vector env's default same-step rule would hand RLlib the next
@@ -32,8 +33,42 @@ from .curriculum import Curriculum
 #: ``vertiwheel`` (which registers the id) before looking it up.
 ENV = "vertiwheel:vertiwheel/RockCrawl-v0"
 
+
+class SpreadSeeds(gym.vector.VectorWrapper):
+    """Makes the runners' episodes distinct: RLlib resets runner ``w`` with ``seed + w``
+    and the vector env seeds its environment ``i`` with that ``+ i``, so runners would
+    share seeds; this resets with ``(seed + w) * num_envs`` instead, giving environment
+    ``i`` of runner ``w`` the seed ``(seed + w) * num_envs + i``, unique per ``(w, i)``."""
+
+    def reset(self, *, seed: Any = None, options: Optional[Dict[str, Any]] = None) -> Any:
+        if seed is not None:
+            seed = int(seed) * self.num_envs
+        return self.env.reset(seed=seed, options=options)
+
+
+def make_env(ctx: Any) -> gym.vector.VectorEnv:
+    """The env creator RLlib calls on each runner with its ``EnvContext`` (the
+    ``env_config`` plus ``num_envs``): ``vertiwheel/RockCrawl-v0``'s native vector env
+    through ``gym.make_vec``, seeds spread by ``SpreadSeeds``."""
+    kwargs = dict(ctx)
+    num_envs = int(kwargs.pop("num_envs", 1))
+    venv = gym.make_vec(ENV, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+    return SpreadSeeds(venv)
+
+#: The name ``make_env`` is registered under with RLlib (``register``).
+RLLIB_ENV = "vertiwheel_rockcrawl_vector"
+
 #: Where the per-stage episode counts of an iteration land in ``result``.
 METRICS_KEY = "vertiwheel"
+
+
+def register() -> str:
+    """Registers ``make_env`` with RLlib's env registry (needed before building or
+    restoring an algorithm in a process); returns the name."""
+    from ray.tune.registry import register_env
+
+    register_env(RLLIB_ENV, make_env)
+    return RLLIB_ENV
 
 
 def init_local_ray(num_cpus: int, *, address: Optional[str] = None) -> None:
@@ -99,7 +134,7 @@ def ppo_config(
     env_kwargs.update(obs_mode="latent", autoreset_mode="next_step", num_threads=runner_threads)
     config = (
         PPOConfig()
-        .environment(ENV, env_config=env_kwargs)
+        .environment(register(), env_config=env_kwargs)
         .env_runners(
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=envs_per_runner,
@@ -198,6 +233,23 @@ def set_stage(algorithm: Any, stage: int) -> List[int]:
 def _set_runner_stage(runner: Any, stage: int) -> int:
     runner.env.unwrapped.set_stage(stage)
     return stage
+
+
+def runner_threads(algorithm: Any) -> List[Dict[str, Any]]:
+    """What each remote runner really runs on: its ``OMP_NUM_THREADS`` (set by Ray from
+    its CPU reservation), torch's thread count and its vector env's Rust threads."""
+    return algorithm.env_runner_group.foreach_env_runner(_threads, local_env_runner=False)
+
+
+def _threads(runner: Any) -> Dict[str, Any]:
+    import torch
+
+    return {
+        "worker_index": int(runner.worker_index),
+        "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
+        "torch_threads": torch.get_num_threads(),
+        "rust_threads": runner.env.unwrapped.num_threads,
+    }
 
 
 def runner_steps(algorithm: Any) -> List[Tuple[int, int]]:
