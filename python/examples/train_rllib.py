@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 from pathlib import Path
 from typing import Any, Dict, List
@@ -123,6 +124,12 @@ def row(result: Dict[str, Any], seconds: float, steps_before: int) -> Dict[str, 
 
 def main() -> None:
     args = parse_args()
+    # Before ray is imported (it reads them then): no usage statistics, and for a local
+    # cluster Ray's local-only mode, every server on 127.0.0.1 (docs/SCALE_OUT.md).
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    if args.address is None:
+        os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+    import ray
     import torch
 
     from vertiwheel.rllib import init_local_ray, runner_steps, runner_threads
@@ -150,6 +157,7 @@ def main() -> None:
             save(algo, out)
     summary["runners"] = [{"worker_index": i, "env_steps": s} for i, s in runner_steps(algo)]
     summary["runner_threads"] = runner_threads(algo)
+    summary["ray_nodes"] = sorted({n["NodeManagerAddress"] for n in ray.nodes()})
     summary["final_iteration"] = int(algo.iteration)
     summary_path.write_text(json.dumps(summary, indent=1), encoding="utf-8")
     print(f"runners: {summary['runners']}")

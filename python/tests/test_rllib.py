@@ -54,6 +54,9 @@ def test_two_runners_train_checkpoint_and_restore(tmp_path: Path) -> None:
     assert all(r["env_steps"] >= 900 for r in runners), runners
     assert sum(r["env_steps"] for r in runners) == rows[-1]["env_steps_lifetime"]
     assert (out / "checkpoint").is_dir() and (out / "curriculum.json").is_file()
+    # Ray's local-only mode: the node is loopback (and so are its servers).
+    assert summary["ray_nodes"] == ["127.0.0.1"]
+    assert all(t["rust_threads"] == 1 and t["torch_threads"] == 1 for t in summary["runner_threads"])
 
     second = run(out, "--iterations", "3", "--resume")
     assert "starting at iteration 2" in second
@@ -63,6 +66,15 @@ def test_two_runners_train_checkpoint_and_restore(tmp_path: Path) -> None:
     assert summary["iterations"][-1]["env_steps"] >= 1000
     # The restored runners are new processes: their envs count from 0.
     assert all(r["env_steps"] >= 450 for r in summary["runners"]), summary["runners"]
+
+
+def test_a_local_cluster_without_local_only_mode_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    from vertiwheel import ConfigError
+    from vertiwheel.rllib import init_local_ray
+
+    monkeypatch.delenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", raising=False)
+    with pytest.raises(ConfigError, match="RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0"):
+        init_local_ray(2)
 
 
 def test_runners_get_distinct_seeds() -> None:

@@ -10,8 +10,12 @@ Importing the package registers ``vertiwheel/RockCrawl-v0`` with Gymnasium::
     venv = gym.make_vec("vertiwheel/RockCrawl-v0", num_envs=8,
                         vectorization_mode="vector_entry_point")
 
-``vertiwheel.Policy()`` loads the bundled trained policy (or any ``vw train`` export) and
-maps the env's observations to actions, one episode at a time.
+``obs_mode="latent"`` (both envs) returns the paper's observation, the frozen SWAE latent
+with heading error and speed, encoded in Rust. ``vertiwheel.Policy()`` loads the bundled
+trained policy (or any ``vw train`` export) and maps the env's observations to actions,
+one episode at a time. ``vertiwheel.curriculum`` is ``vw train``'s curriculum for other
+trainers, and ``vertiwheel.rllib`` (needs ``ray[rllib]`` and torch; not imported here)
+runs RLlib's PPO on the env (docs/SCALE_OUT.md).
 
 Errors from the core are Python exceptions, all subclasses of ``VertiwheelError``:
 ``ConfigError`` (a ``ValueError``), ``ActionError`` (a ``ValueError``),

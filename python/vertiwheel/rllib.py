@@ -71,22 +71,40 @@ def register() -> str:
     return RLLIB_ENV
 
 
+#: Ray's switch for its multi-node support (on by default on Linux). "0" makes Ray
+#: local-only, as on macOS and Windows: the node is 127.0.0.1 and the GCS, raylet, workers
+#: and agents listen on 127.0.0.1 only. Ray reads it when ``ray`` is imported, so it must
+#: be in the environment before that (``train_rllib.py`` sets it first thing).
+LOCAL_ONLY_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
 def init_local_ray(num_cpus: int, *, address: Optional[str] = None) -> None:
-    """Starts (or joins, with ``address``) Ray with this package's safe defaults: no
-    usage statistics, no dashboard, and a new local cluster bound to 127.0.0.1 with
-    ``num_cpus`` CPUs. Set ``RAY_USAGE_STATS_ENABLED=0`` in the shell too, for ``ray
-    start`` on other nodes."""
+    """Starts a local Ray cluster on loopback with ``num_cpus`` CPUs, or with
+    ``address`` joins a running one. Usage statistics off, no dashboard either way.
+
+    The local cluster needs ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` set before ``ray``
+    was imported: without it Ray 2.61 replaces ``_node_ip_address="127.0.0.1"`` by the
+    machine's address and its servers listen on every interface. This checks that the
+    node came up on 127.0.0.1 and stops Ray with a ``ConfigError`` if not."""
     os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
     if address is not None:
         ray.init(address=address, include_dashboard=False)
         return
     if num_cpus < 1:
         raise _core.ConfigError(f"num_cpus must be >= 1, got {num_cpus}")
-    ray.init(
-        num_cpus=num_cpus,
-        _node_ip_address="127.0.0.1",
-        include_dashboard=False,
-    )
+    if os.environ.get(LOCAL_ONLY_ENV) != "0":
+        raise _core.ConfigError(
+            f"a local cluster on loopback needs {LOCAL_ONLY_ENV}=0 in the environment "
+            "before ray is imported (export it, or let train_rllib.py set it)"
+        )
+    ray.init(num_cpus=num_cpus, _node_ip_address="127.0.0.1", include_dashboard=False)
+    nodes = sorted({n["NodeManagerAddress"] for n in ray.nodes()})
+    if nodes != ["127.0.0.1"]:
+        ray.shutdown()
+        raise _core.ConfigError(
+            f"Ray started on {nodes}, not 127.0.0.1: {LOCAL_ONLY_ENV}=0 was set after ray "
+            "was imported; set it before"
+        )
 
 
 def check_cpu_plan(
@@ -236,8 +254,9 @@ def _set_runner_stage(runner: Any, stage: int) -> int:
 
 
 def runner_threads(algorithm: Any) -> List[Dict[str, Any]]:
-    """What each remote runner really runs on: its ``OMP_NUM_THREADS`` (set by Ray from
-    its CPU reservation), torch's thread count and its vector env's Rust threads."""
+    """What each remote runner really runs on: its Ray node, its ``OMP_NUM_THREADS`` (set
+    by Ray from its CPU reservation), torch's thread count and its vector env's Rust
+    threads."""
     return algorithm.env_runner_group.foreach_env_runner(_threads, local_env_runner=False)
 
 
@@ -246,6 +265,7 @@ def _threads(runner: Any) -> Dict[str, Any]:
 
     return {
         "worker_index": int(runner.worker_index),
+        "node_id": ray.get_runtime_context().get_node_id(),
         "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
         "torch_threads": torch.get_num_threads(),
         "rust_threads": runner.env.unwrapped.num_threads,
