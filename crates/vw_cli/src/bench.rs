@@ -26,6 +26,9 @@ pub enum BenchCommand {
     /// PPO: update throughput (samples/s through the optimiser), rollout and training
     /// steps/s, and one policy decision's latency (crop + encoder + MLP, one core).
     Ppo(crate::bench_ppo::PpoBenchArgs),
+    /// Soak: a long vector-env run over every stage with random and learned actions,
+    /// resident memory sampled per block, episode ends, faults and panics counted.
+    Soak(crate::bench_soak::SoakArgs),
 }
 
 #[derive(Debug, Args)]
@@ -58,6 +61,7 @@ pub fn run(cmd: BenchCommand, assets: &Path) -> Result<()> {
         BenchCommand::Sim(a) => bench_sim(&a, assets),
         BenchCommand::Env(a) => crate::bench_env::run(&a, assets),
         BenchCommand::Ppo(a) => crate::bench_ppo::run(&a, assets),
+        BenchCommand::Soak(a) => crate::bench_soak::run(&a, assets),
     }
 }
 

@@ -4,6 +4,7 @@ mod bench;
 mod bench_clock;
 mod bench_env;
 mod bench_ppo;
+mod bench_soak;
 mod eval;
 mod eval_terrain;
 mod export;
