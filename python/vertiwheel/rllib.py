@@ -5,8 +5,7 @@ around it and docs/SCALE_OUT.md the guide.
 
 Each env runner steps one native vector env (``RockCrawlVectorEnv``, latent
 observations, its own Rust thread pool) made by ``make_env`` (``gym.make_vec`` of
-``vertiwheel/RockCrawl-v0``, RLlib's ``VECTOR_ENTRY_POINT`` mode) with
-``autoreset_mode="next_step"``: RLlib's
+``vertiwheel/RockCrawl-v0``) with ``autoreset_mode="next_step"``: RLlib's
 ``SingleAgentEnvRunner`` treats the observation returned by the step after an episode's
 end as the next episode's reset and never reads ``final_obs``, which is Gymnasium's
 next-step rule; the vector env's default same-step rule would hand RLlib the next
