@@ -1,5 +1,9 @@
-//! PPO training, top to bottom: rollout on the vector env, GAE, clipped-surrogate epochs
-//! (`trainer/update.rs`), curriculum, validation (`trainer/validation.rs`), log and checkpoints.
+//! PPO training. [`Trainer::iterate`] reads top to bottom like cleanrl's
+//! `ppo_continuous_action.py`: the rollout (`trainer/rollout.rs`) with its episode
+//! bookkeeping (`trainer/episodes.rs`) and truncation bootstraps (`trainer/bootstrap.rs`),
+//! GAE, the clipped-surrogate epochs (`trainer/update.rs`), the curriculum step and the
+//! log record (`trainer/log.rs`); [`Trainer::run`] adds validation
+//! (`trainer/validation.rs`) and checkpoints.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
@@ -11,11 +15,9 @@ use burn::optim::{AdamConfig, ModuleOptimizer};
 use burn::tensor::Device;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
-use vw_env::{Action, Observation, Termination};
-use vw_policy::tensors::{tensor2, to_vec};
-use vw_policy::{ACT_DIM, ActorCritic, FeatureExtractor, PriorBank, RunningMeanStd, to_env_action};
+use vw_env::Observation;
+use vw_policy::{ACT_DIM, ActorCritic, FeatureExtractor, PriorBank, RunningMeanStd};
 use vw_swae::FrozenEncoder;
 
 use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
@@ -23,18 +25,20 @@ use crate::config::TrainConfig;
 use crate::curriculum::{CurriculumState, weight_key};
 use crate::envs::{TrainingEnvs, mix_seed};
 use crate::error::{HookError, Result, RlError};
-use crate::gae::{GaeInput, compute_gae};
-use crate::loss::HALF_LN_2PI;
-use crate::noise::ar1_step;
 use crate::normalize::RewardScaler;
 use crate::record::IterationRecord;
 use crate::warm_start::WarmStartSummary;
 
 mod action_stats;
+mod bootstrap;
+mod episodes;
+mod log;
+mod rollout;
 mod update;
 mod validation;
 
-use action_stats::ActionStats;
+use log::IterationSummary;
+use rollout::Sampler;
 
 pub use validation::{BEST_DIR, VALIDATED_DIR, Validation, validated_dir};
 
@@ -75,20 +79,6 @@ pub struct TrainerState {
     /// Iteration of the best validation so far (saved in `<run>/best/`).
     #[serde(default)]
     pub best_iteration: Option<usize>,
-}
-
-/// One rollout, `T x N` row-major.
-struct Rollout {
-    obs: Vec<f32>,
-    actions: Vec<f32>,
-    /// Prior action means `[T * N, ACT_DIM]`, added to the actor's output.
-    priors: Vec<f32>,
-    log_probs: Vec<f32>,
-    rewards: Vec<f32>,
-    values: Vec<f32>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    final_values: Vec<f32>,
 }
 
 /// Loads the run's frozen encoder and its weights' checksum.
@@ -395,245 +385,55 @@ impl Trainer {
         )
     }
 
-    /// One iteration: rollout, advantages, update, curriculum step. Returns its record.
+    /// One iteration, top to bottom: rollout with the current policy (episode bookkeeping
+    /// and truncation bootstraps on the way), advantages, PPO update, curriculum step,
+    /// log record. Returns the record.
     pub fn iterate(&mut self) -> Result<IterationRecord> {
         let t0 = Instant::now();
-        let p = self.config.ppo.clone();
-        let (n, steps, d) = (p.num_envs, p.num_steps, self.features.dim());
         let iteration = self.state.iteration;
-        let total_iterations = self.config.iterations();
-        let lr = if p.anneal_lr {
-            let frac = 1.0 - iteration as f64 / total_iterations as f64;
-            p.learning_rate * frac
-        } else {
-            p.learning_rate
-        };
+        let learning_rate = self.learning_rate(iteration);
         let mut noise = ChaCha8Rng::seed_from_u64(mix_seed(self.config.seed, iteration as u64));
         noise.set_stream(NOISE_STREAM);
-
-        // Rollout with the current policy, on the plain device (no autodiff graph).
         let net = self.model()?.valid();
         let plain = self.device.clone().inner();
-        let log_std: Vec<f32> = to_vec(net.log_std.val())?
-            .into_iter()
-            .map(|l| l.max(p.min_log_std))
-            .collect();
-        let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
-        let lp_const: f32 = log_std.iter().sum::<f32>() + ACT_DIM as f32 * HALF_LN_2PI;
-        let mut ro = Rollout {
-            obs: Vec::with_capacity(steps * n * d),
-            actions: Vec::with_capacity(steps * n * ACT_DIM),
-            priors: Vec::with_capacity(steps * n * ACT_DIM),
-            log_probs: Vec::with_capacity(steps * n),
-            rewards: Vec::with_capacity(steps * n),
-            values: Vec::with_capacity(steps * n),
-            terminated: Vec::with_capacity(steps * n),
-            truncated: Vec::with_capacity(steps * n),
-            final_values: Vec::with_capacity(steps * n),
-        };
-        let mut finished_returns = Vec::new();
-        let mut finished_lengths = Vec::new();
-        let mut finished_successes = 0usize;
-        let mut ends = [0usize; 5];
-        let mut action_stats = ActionStats::default();
-        for _ in 0..steps {
-            let x = tensor2(self.next_x.clone(), n, d, &plain);
-            let prior = tensor2(self.next_prior.clone(), n, ACT_DIM, &plain);
-            let mean = to_vec(net.actor_mean(x.clone()) + prior)?;
-            let values = to_vec(net.value(x))?;
-            let mut actions: Vec<Action> = Vec::with_capacity(n);
-            for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
-                let mut a = [0.0f32; ACT_DIM];
-                let mut e = [0.0f32; ACT_DIM];
-                let mut lp = -lp_const;
-                for k in 0..ACT_DIM {
-                    let xi: f32 = StandardNormal.sample(&mut noise);
-                    let eps = ar1_step(last.map(|prev| prev[k]), xi, p.noise_correlation);
-                    e[k] = eps;
-                    a[k] = m[k] + std[k] * eps;
-                    lp -= 0.5 * eps * eps;
-                }
-                *last = Some(e);
-                // The unclipped sample is what the log-probability refers to.
-                ro.actions.extend_from_slice(&a);
-                ro.log_probs.push(lp);
-                actions.push(to_env_action(a, p.action_scale));
-            }
-            let sampled = &ro.actions[ro.actions.len() - n * ACT_DIM..];
-            action_stats.record(&mean, &self.next_prior, sampled, self.priors.in_recovery());
-            ro.obs.extend_from_slice(&self.next_x);
-            ro.priors.extend_from_slice(&self.next_prior);
-            ro.values.extend_from_slice(&values);
+        let (d, min_log_std) = (self.features.dim(), self.config.ppo.min_log_std);
+        let mut sampler = Sampler::new(net, plain, d, min_log_std, noise)?;
 
-            let step = self.envs.vec_mut().step(&actions)?;
-            let mut rewards = step.rewards.clone();
-            let done: Vec<bool> = step
-                .terminated
-                .iter()
-                .zip(&step.truncated)
-                .map(|(a, b)| *a || *b)
-                .collect();
-            // Episode bookkeeping on the raw reward.
-            #[allow(clippy::needless_range_loop)] // i indexes six parallel arrays
-            for i in 0..n {
-                self.ep_return[i] += step.rewards[i];
-                self.ep_len[i] += 1;
-                if done[i] {
-                    let w = self.envs.weights()[i];
-                    let success = step.infos[i].success;
-                    self.state.curriculum.record(w, success);
-                    let window = self.config.curriculum.window;
-                    let recent = self.state.recent_returns.entry(weight_key(w)).or_default();
-                    recent.push_back(self.ep_return[i]);
-                    while recent.len() > window {
-                        recent.pop_front();
-                    }
-                    if recent.len() == window {
-                        let mean = recent.iter().sum::<f32>() / window as f32;
-                        let best = self
-                            .state
-                            .best_mean_return
-                            .entry(weight_key(w))
-                            .or_insert(f32::NEG_INFINITY);
-                        *best = best.max(mean);
-                    }
-                    finished_returns.push(self.ep_return[i]);
-                    finished_lengths.push(self.ep_len[i] as f32);
-                    finished_successes += usize::from(success);
-                    let end = match &step.infos[i].termination {
-                        Some(Termination::Goal) => 0,
-                        Some(Termination::RolledOver) => 1,
-                        Some(Termination::OffMap) => 2,
-                        Some(Termination::Fault(_)) => 4,
-                        None => 3,
-                    };
-                    ends[end] += 1;
-                    self.noise_state[i] = None;
-                    self.state.episodes += 1;
-                    self.ep_return[i] = 0.0;
-                    self.ep_len[i] = 0;
-                }
-            }
-            // Bootstrap values of the truncated episodes' final observations.
-            let mut final_values = vec![0.0f32; n];
-            let trunc: Vec<usize> = (0..n).filter(|&i| step.truncated[i]).collect();
-            if !trunc.is_empty() {
-                let finals: Vec<Observation> = trunc
-                    .iter()
-                    .filter_map(|&i| step.final_obs[i].clone())
-                    .collect();
-                if finals.len() != trunc.len() {
-                    return Err(RlError::Training(format!(
-                        "{} truncated episodes but {} final observations to bootstrap from",
-                        trunc.len(),
-                        finals.len()
-                    )));
-                }
-                // The ending episode's prior steps once more (its slot is reset below).
-                let fp = if self.features.prior_input() {
-                    self.priors.means_at(&trunc, &finals)?
-                } else {
-                    Vec::new()
-                };
-                let fx = self.observe(&finals, &fp, false)?;
-                let fv = to_vec(net.value(tensor2(fx, finals.len(), d, &plain)))?;
-                for (&i, v) in trunc.iter().zip(fv) {
-                    final_values[i] = v;
-                }
-            }
-            if p.norm_reward {
-                self.state
-                    .reward_scaler
-                    .scale(&mut rewards, &done, p.reward_clip);
-            }
-            ro.rewards.extend_from_slice(&rewards);
-            ro.terminated.extend_from_slice(&step.terminated);
-            ro.truncated.extend_from_slice(&step.truncated);
-            ro.final_values.extend_from_slice(&final_values);
-            // A finished episode's slot now holds the next episode's first observation.
-            for (i, &d) in done.iter().enumerate() {
-                if d {
-                    self.priors.reset(i);
-                }
-            }
-            let prior = self.priors.means(&step.obs)?;
-            self.next_x = self.observe(&step.obs, &prior, true)?;
-            self.next_prior = prior;
-        }
-        let last_values = to_vec(net.value(tensor2(self.next_x.clone(), n, d, &plain)))?;
+        let (ro, tally, action_stats) = self.rollout(&mut sampler)?;
+        let (advantages, returns) = self.advantages(&sampler, &ro)?;
+        let explained_variance = explained_variance(&ro.values, &returns);
         let rollout_s = t0.elapsed().as_secs_f64();
 
-        // Advantages.
-        let (advantages, returns) = compute_gae(&GaeInput {
-            num_envs: n,
-            rewards: &ro.rewards,
-            values: &ro.values,
-            terminated: &ro.terminated,
-            truncated: &ro.truncated,
-            final_values: &ro.final_values,
-            last_values: &last_values,
-            gamma: p.gamma,
-            lambda: p.gae_lambda,
-        });
-        let explained_variance = explained_variance(&ro.values, &returns);
-
-        // Update.
         let t1 = Instant::now();
-        let stats = self.update(&ro, &advantages, &returns, lr, iteration)?;
+        let stats = self.update(&ro, &advantages, &returns, learning_rate, iteration)?;
         let update_s = t1.elapsed().as_secs_f64();
 
         self.state.iteration += 1;
-        self.state.global_step += (n * steps) as u64;
-        let weight = self.state.curriculum.weight();
-        let stage = self.state.curriculum.stage();
-        let success_rate = self.state.curriculum.success_rate();
-        if self.state.curriculum.update(total_iterations) {
-            let weights = self.state.curriculum.env_weights(n);
-            self.envs.set_weights(&weights)?;
-            self.reset_envs()?;
-        }
-        let mean = |v: &[f32]| (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32);
-        let k = stats.n.max(1) as f64;
-        let shares = action_stats.means();
-        let wall = self.started.elapsed().as_secs_f64() + self.state.wall_s;
-        let record = IterationRecord {
-            iteration: self.state.iteration,
-            global_step: self.state.global_step,
-            stage,
-            weight,
-            episodes: finished_returns.len(),
-            goals: ends[0],
-            rollovers: ends[1],
-            off_map: ends[2],
-            timeouts: ends[3],
-            faults: ends[4],
-            episodic_return: mean(&finished_returns),
-            episode_length: mean(&finished_lengths),
-            success_rate_window: success_rate,
-            success_rate_iteration: (!finished_returns.is_empty())
-                .then(|| finished_successes as f32 / finished_returns.len() as f32),
-            learning_rate: lr,
-            policy_loss: (stats.policy / k) as f32,
-            value_loss: (stats.value / k) as f32,
-            entropy: (stats.entropy / k) as f32,
-            approx_kl: (stats.approx_kl / k) as f32,
-            old_approx_kl: (stats.old_approx_kl / k) as f32,
-            clipfrac: (stats.clipfrac / k) as f32,
-            grad_norm: (stats.grad_norm / k) as f32,
+        self.state.global_step += (self.config.ppo.num_envs * self.config.ppo.num_steps) as u64;
+        let level = self.step_curriculum()?;
+        Ok(self.log_iteration(&IterationSummary {
+            level,
+            tally,
+            stats,
+            actions: action_stats.means(),
+            learning_rate,
             explained_variance,
-            action_std: std.iter().sum::<f32>() / std.len() as f32,
-            sps: ((n * steps) as f64 / (rollout_s + update_s)) as f32,
+            action_std: sampler.mean_std(),
             rollout_s,
             update_s,
-            update_samples: stats.samples,
-            mean_abs_net_output: shares.net,
-            mean_abs_prior: shares.prior,
-            clipped_fraction: shares.clipped,
-            recovery_fraction: shares.recovering,
-            wall_s: wall,
-        };
-        self.state.log.push(record.clone());
-        Ok(record)
+        }))
+    }
+
+    /// The learning rate of `iteration`: `ppo.learning_rate`, annealed linearly to 0 over
+    /// the run with `ppo.anneal_lr`.
+    fn learning_rate(&self, iteration: usize) -> f64 {
+        let p = &self.config.ppo;
+        if p.anneal_lr {
+            let frac = 1.0 - iteration as f64 / self.config.iterations() as f64;
+            p.learning_rate * frac
+        } else {
+            p.learning_rate
+        }
     }
 
     /// The best mean episode return per curriculum stage seen so far (`None` where no
