@@ -1,14 +1,11 @@
 //! `vw swae ...`: SWAE elevation-encoder data sets, pretraining, evaluation and benchmark.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use plotters::prelude::*;
-use plotters::style::FontStyle;
 use vw_swae::checkpoint::{CONFIG_FILE, load_checkpoint};
 use vw_swae::dataset::{build_sources, dataset_paths, fingerprint};
 use vw_swae::eval::reconstruct;
@@ -16,7 +13,8 @@ use vw_swae::{
     CropDataset, Device, EpochRecord, EvalReport, FrozenEncoder, SwaeConfig, TrainingSummary,
     evaluate, generate_datasets, save_checkpoint, train,
 };
-use vw_viz::Colormap;
+use vw_viz::palette::{BLUE, GREEN, ORANGE, RED};
+use vw_viz::{ChartOptions, Colormap, Curve, Panel, TileOptions, TilePair, YAxis};
 
 #[derive(Debug, Subcommand)]
 pub enum SwaeCommand {
@@ -165,71 +163,13 @@ pub(crate) fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
     }
     config.validate()?;
     let (train_set, heldout) = match &a.data {
-        Some(dir) => {
-            let (tp, hp) = dataset_paths(dir);
-            if tp.exists() && hp.exists() {
-                let t = CropDataset::load(&tp)?;
-                let h = CropDataset::load(&hp)?;
-                if !matches_config(&t, &config, config.dataset.train_crops)
-                    || !matches_config(&h, &config, config.dataset.heldout_crops)
-                {
-                    bail!(
-                        "the crop sets in {} (seed {}, {} + {} crops of {}) do not match the \
-                         config (seed {}, {} + {} of {}); use another --data directory",
-                        dir.display(),
-                        t.seed(),
-                        t.len(),
-                        h.len(),
-                        t.size(),
-                        config.seed,
-                        config.dataset.train_crops,
-                        config.dataset.heldout_crops,
-                        config.dataset.crop.size
-                    );
-                }
-                let (sources, _) = build_sources(&config.dataset, assets)?;
-                let now = fingerprint(&sources);
-                if t.terrain_fingerprint() != now || h.terrain_fingerprint() != now {
-                    bail!(
-                        "the crop sets in {} were sampled from other terrain (fingerprint \
-                         {:016x}, the current stages and scans give {now:016x}); delete them \
-                         or use another --data directory",
-                        dir.display(),
-                        t.terrain_fingerprint()
-                    );
-                }
-                eprintln!(
-                    "loaded {} + {} crops from {}",
-                    t.len(),
-                    h.len(),
-                    dir.display()
-                );
-                (t, h)
-            } else {
-                let (t, h) = sample_sets(&config, assets)?;
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", dir.display()))?;
-                t.save(&tp)?;
-                h.save(&hp)?;
-                (t, h)
-            }
-        }
+        Some(dir) => load_or_sample_sets(dir, &config, assets)?,
         None => sample_sets(&config, assets)?,
     };
 
     let bs = config.train.batch_size.min(train_set.len());
     let total = (train_set.len() / bs.max(1) * config.train.epochs) as u64;
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, ETA {eta} {msg}",
-        )?
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(total, a.quiet)?;
     let device = Device::default();
     let trained = train(&config, &train_set, Some(&heldout), &device, |p| {
         bar.set_position(p.step as u64);
@@ -254,18 +194,7 @@ pub(crate) fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
     };
     save_checkpoint(&a.out, &config, &trained.model, &trained.norm, summary)?;
     write_log(&a.out, &trained.log)?;
-    for r in &trained.log {
-        eprintln!(
-            "epoch {:>3}: loss {:.4}  mse {:.4}  swd {:.4}  train RMSE {:.1} mm  held-out {:.1} mm  ({:.0} s)",
-            r.epoch,
-            r.losses.loss,
-            r.losses.mse,
-            r.losses.swd,
-            r.train_rmse_m * 1e3,
-            r.heldout_rmse_m.unwrap_or(f32::NAN) * 1e3,
-            r.wall_s
-        );
-    }
+    print_epochs(&trained.log);
     let report = evaluate(&trained.model, &config.model, &heldout, &device)?;
     write_eval(
         &a.out,
@@ -286,6 +215,92 @@ pub(crate) fn train_cmd(a: &TrainArgs, assets: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The crop sets in `dir` if it holds both (refused unless they match `config` and the
+/// current terrain), else freshly sampled ones, saved there.
+fn load_or_sample_sets(
+    dir: &Path,
+    config: &SwaeConfig,
+    assets: &Path,
+) -> Result<(CropDataset, CropDataset)> {
+    let (tp, hp) = dataset_paths(dir);
+    if !(tp.exists() && hp.exists()) {
+        let (t, h) = sample_sets(config, assets)?;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        t.save(&tp)?;
+        h.save(&hp)?;
+        return Ok((t, h));
+    }
+    let t = CropDataset::load(&tp)?;
+    let h = CropDataset::load(&hp)?;
+    if !matches_config(&t, config, config.dataset.train_crops)
+        || !matches_config(&h, config, config.dataset.heldout_crops)
+    {
+        bail!(
+            "the crop sets in {} (seed {}, {} + {} crops of {}) do not match the \
+             config (seed {}, {} + {} of {}); use another --data directory",
+            dir.display(),
+            t.seed(),
+            t.len(),
+            h.len(),
+            t.size(),
+            config.seed,
+            config.dataset.train_crops,
+            config.dataset.heldout_crops,
+            config.dataset.crop.size
+        );
+    }
+    let (sources, _) = build_sources(&config.dataset, assets)?;
+    let now = fingerprint(&sources);
+    if t.terrain_fingerprint() != now || h.terrain_fingerprint() != now {
+        bail!(
+            "the crop sets in {} were sampled from other terrain (fingerprint \
+             {:016x}, the current stages and scans give {now:016x}); delete them \
+             or use another --data directory",
+            dir.display(),
+            t.terrain_fingerprint()
+        );
+    }
+    eprintln!(
+        "loaded {} + {} crops from {}",
+        t.len(),
+        h.len(),
+        dir.display()
+    );
+    Ok((t, h))
+}
+
+/// The training progress bar over `total` steps (hidden with `--quiet`).
+fn progress_bar(total: u64, quiet: bool) -> Result<ProgressBar> {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps, ETA {eta} {msg}",
+        )?
+        .progress_chars("=> "),
+    );
+    Ok(bar)
+}
+
+/// One line per epoch on stderr: losses, RMSE, wall time.
+fn print_epochs(log: &[EpochRecord]) {
+    for r in log {
+        eprintln!(
+            "epoch {:>3}: loss {:.4}  mse {:.4}  swd {:.4}  train RMSE {:.1} mm  held-out {:.1} mm  ({:.0} s)",
+            r.epoch,
+            r.losses.loss,
+            r.losses.mse,
+            r.losses.swd,
+            r.train_rmse_m * 1e3,
+            r.heldout_rmse_m.unwrap_or(f32::NAN) * 1e3,
+            r.wall_s
+        );
+    }
+}
+
 fn write_log(dir: &Path, log: &[EpochRecord]) -> Result<()> {
     let mut csv = String::from(EpochRecord::CSV_HEADER);
     csv.push('\n');
@@ -298,208 +313,73 @@ fn write_log(dir: &Path, log: &[EpochRecord]) -> Result<()> {
     loss_png(&dir.join("loss.png"), log)
 }
 
-pub(crate) fn ensure_font() -> Result<()> {
-    static OK: OnceLock<bool> = OnceLock::new();
-    let ok = *OK.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-            .is_ok()
-    });
-    if ok {
-        Ok(())
-    } else {
-        bail!("the bundled DejaVu font did not load")
-    }
-}
-
-pub(crate) fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<()> {
-    let img = image::RgbImage::from_raw(w, h, buf).context("image buffer size")?;
-    img.save_with_format(path, image::ImageFormat::Png)
-        .with_context(|| format!("writing {}", path.display()))
-}
-
-pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing: {e}")
-}
-
 /// Reads one number from a log record.
 type Metric = fn(&EpochRecord) -> f32;
 
 /// Loss terms (log scale) and RMSE (mm) per epoch, side by side.
 fn loss_png(path: &Path, log: &[EpochRecord]) -> Result<()> {
-    ensure_font()?;
-    let (w, h) = (1100u32, 420u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let (left, right) = root.split_horizontally(w / 2);
-        let epochs = log.len().max(2) as f32;
-        let series: [(&str, RGBColor, Metric); 3] = [
-            ("total loss", RGBColor(31, 119, 180), |r| r.losses.loss),
-            ("MSE (scaled)", RGBColor(255, 127, 14), |r| r.losses.mse),
-            ("sliced W2^2", RGBColor(44, 160, 44), |r| r.losses.swd),
-        ];
-        let vals: Vec<f32> = log
-            .iter()
-            .flat_map(|r| series.iter().map(move |s| (s.2)(r)))
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .collect();
-        let lo = vals.iter().copied().fold(f32::INFINITY, f32::min).min(1.0) * 0.8;
-        let hi = vals.iter().copied().fold(0.0f32, f32::max).max(lo * 2.0) * 1.25;
-        let mut chart = ChartBuilder::on(&left)
-            .caption("SWAE training loss", ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
-            .build_cartesian_2d(1f32..epochs, (lo..hi).log_scale())
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("epoch")
-            .y_desc("loss (log)")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
-        for (name, color, f) in series {
-            chart
-                .draw_series(LineSeries::new(
-                    log.iter().map(|r| (r.epoch as f32, f(r).max(lo))),
-                    color.stroke_width(2),
-                ))
-                .map_err(draw_err)?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
-
-        let rm: Vec<f32> = log
-            .iter()
-            .flat_map(|r| [r.train_rmse_m, r.heldout_rmse_m.unwrap_or(r.train_rmse_m)])
-            .map(|v| v * 1e3)
-            .collect();
-        let top = rm.iter().copied().fold(0.0f32, f32::max).max(1.0) * 1.15;
-        let mut chart = ChartBuilder::on(&right)
-            .caption("Reconstruction RMSE", ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(50)
-            .build_cartesian_2d(1f32..epochs, 0f32..top)
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("epoch")
-            .y_desc("RMSE (mm)")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
-        let train_c = RGBColor(31, 119, 180);
-        chart
-            .draw_series(LineSeries::new(
-                log.iter().map(|r| (r.epoch as f32, r.train_rmse_m * 1e3)),
-                train_c.stroke_width(2),
-            ))
-            .map_err(draw_err)?
-            .label("training (epoch mean)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], train_c));
-        let held_c = RGBColor(214, 39, 40);
-        chart
-            .draw_series(LineSeries::new(
-                log.iter()
-                    .filter_map(|r| r.heldout_rmse_m.map(|v| (r.epoch as f32, v * 1e3))),
-                held_c.stroke_width(2),
-            ))
-            .map_err(draw_err)?
-            .label("held-out (end of epoch)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], held_c));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(draw_err)?;
-        root.present().map_err(draw_err)?;
-    }
-    save_rgb(path, w, h, buf)
+    let x_range = (1.0, log.len().max(2) as f32);
+    let curve = |name: &str, rgb: [u8; 3], f: Metric| Curve {
+        name: name.into(),
+        rgb,
+        points: log.iter().map(|r| (r.epoch as f32, f(r))).collect(),
+    };
+    let loss = Panel {
+        title: "SWAE training loss".into(),
+        x_desc: "epoch".into(),
+        y_desc: Some("loss (log)".into()),
+        x_range,
+        y_axis: YAxis::Log,
+        y_label_area: Some(60),
+        curves: vec![
+            curve("total loss", BLUE, |r| r.losses.loss),
+            curve("MSE (scaled)", ORANGE, |r| r.losses.mse),
+            curve("sliced W2^2", GREEN, |r| r.losses.swd),
+        ],
+    };
+    let heldout = log
+        .iter()
+        .filter_map(|r| r.heldout_rmse_m.map(|v| (r.epoch as f32, v * 1e3)));
+    let rmse = Panel {
+        title: "Reconstruction RMSE".into(),
+        x_desc: "epoch".into(),
+        y_desc: Some("RMSE (mm)".into()),
+        x_range,
+        y_axis: YAxis::FromZero,
+        y_label_area: Some(50),
+        curves: vec![
+            curve("training (epoch mean)", BLUE, |r| r.train_rmse_m * 1e3),
+            Curve {
+                name: "held-out (end of epoch)".into(),
+                rgb: RED,
+                points: heldout.collect(),
+            },
+        ],
+    };
+    let opts = ChartOptions {
+        width: 1100,
+        height: 420,
+        rows: 1,
+        cols: 2,
+        title_size: 20,
+        label_size: 13,
+        margin: 12,
+        x_label_area: 36,
+        y_label_area: 50,
+    };
+    vw_viz::save_chart_png(path, &[loss, rmse], &opts)
+        .with_context(|| format!("drawing {}", path.display()))
 }
 
 /// Crops (top row) above their reconstructions (bottom row), each pair on its own colour
 /// range, with the pair's RMSE.
 fn reconstructions_png(path: &Path, set: &CropDataset, recon: &[f32], show: usize) -> Result<()> {
-    ensure_font()?;
     let n = show.min(set.len()).max(1);
-    let size = set.size();
-    let scale = 3usize;
-    let tile = size * scale;
-    let pad = 10usize;
-    let head = 30usize;
-    let label = 20usize;
-    let w = n * (tile + pad) + pad + 110;
-    let h = head + 2 * (tile + label) + pad;
-    let mut buf = vec![255u8; w * h * 3];
     let len = set.crop_len();
     // Spread the shown crops over the set (it is in sampling order, sources mixed).
-    let picks: Vec<usize> = (0..n).map(|i| i * set.len() / n).collect();
-    for (k, &i) in picks.iter().enumerate() {
-        let crop = set.crop(i);
-        let rec = &recon[i * len..(i + 1) * len];
-        let lo = crop
-            .iter()
-            .chain(rec)
-            .copied()
-            .fold(f32::INFINITY, f32::min);
-        let hi = crop
-            .iter()
-            .chain(rec)
-            .copied()
-            .fold(f32::NEG_INFINITY, f32::max);
-        let span = (hi - lo).max(1e-3);
-        for (row, data) in [crop, rec].into_iter().enumerate() {
-            let x0 = 110 + pad + k * (tile + pad);
-            let y0 = head + row * (tile + label) + label;
-            for r in 0..size {
-                for c in 0..size {
-                    let [cr, cg, cb] = Colormap::Viridis.rgb((data[r * size + c] - lo) / span);
-                    for dy in 0..scale {
-                        for dx in 0..scale {
-                            let o = ((y0 + r * scale + dy) * w + x0 + c * scale + dx) * 3;
-                            buf[o] = cr;
-                            buf[o + 1] = cg;
-                            buf[o + 2] = cb;
-                        }
-                    }
-                }
-            }
-        }
-    }
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
-        let font = ("sans-serif", 14).into_font().color(&BLACK);
-        root.draw_text(
-            "Held-out crops (top) and SWAE reconstructions (bottom); heading up, colours per pair",
-            &("sans-serif", 16).into_font().color(&BLACK),
-            (pad as i32, 6),
-        )
-        .map_err(draw_err)?;
-        root.draw_text(
-            "crop",
-            &font,
-            (pad as i32, (head + label + tile / 2) as i32),
-        )
-        .map_err(draw_err)?;
-        root.draw_text(
-            "reconstruction",
-            &font,
-            (pad as i32, (head + 2 * label + tile + tile / 2) as i32),
-        )
-        .map_err(draw_err)?;
-        for (k, &i) in picks.iter().enumerate() {
+    let pairs: Vec<TilePair<'_>> = (0..n)
+        .map(|k| k * set.len() / n)
+        .map(|i| {
             let crop = set.crop(i);
             let rec = &recon[i * len..(i + 1) * len];
             let lo = crop.iter().copied().fold(f32::INFINITY, f32::min);
@@ -511,24 +391,26 @@ fn reconstructions_png(path: &Path, set: &CropDataset, recon: &[f32], show: usiz
                 .sum::<f32>()
                 / len as f32)
                 .sqrt();
-            let x0 = (110 + pad + k * (tile + pad)) as i32;
             let name = &set.source_names()[usize::from(set.sources()[i])];
-            root.draw_text(
-                &format!("{name} {:.0} mm", (hi - lo) * 1e3),
-                &("sans-serif", 12).into_font().color(&BLACK),
-                (x0, (head + 3) as i32),
-            )
-            .map_err(draw_err)?;
-            root.draw_text(
-                &format!("RMSE {:.1} mm", rmse * 1e3),
-                &("sans-serif", 12).into_font().color(&BLACK),
-                (x0, (head + tile + label + 3) as i32),
-            )
-            .map_err(draw_err)?;
-        }
-        root.present().map_err(draw_err)?;
-    }
-    save_rgb(path, w as u32, h as u32, buf)
+            TilePair {
+                top: crop,
+                bottom: rec,
+                top_caption: format!("{name} {:.0} mm", (hi - lo) * 1e3),
+                bottom_caption: format!("RMSE {:.1} mm", rmse * 1e3),
+            }
+        })
+        .collect();
+    let opts = TileOptions {
+        size: set.size(),
+        scale: 3,
+        title: "Held-out crops (top) and SWAE reconstructions (bottom); heading up, colours \
+                per pair"
+            .into(),
+        row_labels: ["crop".into(), "reconstruction".into()],
+        colormap: Colormap::Viridis,
+    };
+    vw_viz::save_tile_pairs_png(path, &pairs, &opts)
+        .with_context(|| format!("drawing {}", path.display()))
 }
 
 fn write_eval(

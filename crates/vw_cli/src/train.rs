@@ -5,15 +5,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use plotters::prelude::*;
 use vw_rl::{
     CurriculumMode, IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage,
     find_checkpoint,
 };
 
 use vw_policy::Learner;
-
-use crate::swae::{draw_err, ensure_font, save_rgb};
+use vw_viz::palette::{BLUE, GREEN, ORANGE, RED};
+use vw_viz::{ChartOptions, Curve, Panel, YAxis};
 
 #[derive(Debug, Args)]
 pub struct TrainArgs {
@@ -122,44 +121,15 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
     // `tensorboard --logdir <run>/tb` follows the run as it goes.
     let mut events = vw_record::EventWriter::create(&out.join("tb"))?;
     trainer.run(&mut |state: &TrainerState| {
-        if let Some(v) = state.validations.last()
-            && v.iteration == state.iteration
-        {
+        if let Some(line) = validation_line(state) {
             // println through `suspend`: a hidden bar (no terminal) would drop it.
-            let tilt: Vec<String> = v
-                .mean_abs_roll_deg
-                .iter()
-                .zip(&v.mean_abs_pitch_deg)
-                .map(|(r, p)| format!("{r:.2}/{p:.2}"))
-                .collect();
-            let line = format!(
-                "validation at iteration {}: goals per stage {:?}, mean return {:.0}, \
-                 |roll|/|pitch| deg [{}]{}",
-                v.iteration,
-                v.successes,
-                v.mean_return,
-                tilt.join(", "),
-                if state.best_iteration == Some(v.iteration) {
-                    " (best so far)"
-                } else {
-                    ""
-                }
-            );
             bar.suspend(|| println!("{line}"));
         }
         let Some(r) = state.log.last() else {
             return Ok(());
         };
         bar.set_position(r.iteration as u64);
-        bar.set_message(format!(
-            "stage {} (w {:.2})  success {}  return {}  {:.0} steps/s",
-            r.stage,
-            r.weight,
-            r.success_rate_window
-                .map_or("-".into(), |s| format!("{:.0}%", s * 100.0)),
-            r.episodic_return.map_or("-".into(), |v| format!("{v:.0}")),
-            r.sps
-        ));
+        bar.set_message(progress_message(r));
         // The CSV is rewritten every iteration so a killed run keeps its log; a failed
         // write stops the run (the checkpoint of this iteration is already written).
         std::fs::write(&log_path, IterationRecord::csv(&state.log))
@@ -173,20 +143,7 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
     std::fs::write(&log_path, IterationRecord::csv(&state.log))
         .with_context(|| format!("writing {}", log_path.display()))?;
     curves_png(&out.join("curves.png"), &state.log)?;
-    let summary = Summary {
-        iterations: state.iteration,
-        global_step: state.global_step,
-        episodes: state.episodes,
-        final_stage: state.curriculum.stage(),
-        final_weight: state.curriculum.weight(),
-        best_mean_return_per_stage: best_per_stage(state, &config),
-        wall_s: state.log.last().map_or(0.0, |r| r.wall_s),
-        best_iteration: state.best_iteration,
-        validations: state.validations.clone(),
-    };
-    let text = serde_json::to_string_pretty(&summary)?;
-    std::fs::write(out.join("summary.json"), text)
-        .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
+    let summary = write_summary(state, &config, out)?;
     println!(
         "trained {} iterations ({} steps, {} episodes) in {:.0} s; final stage {} (w {:.2}); \
          best mean return per stage {:?}",
@@ -198,6 +155,65 @@ pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
         summary.final_weight,
         summary.best_mean_return_per_stage
     );
+    Ok(summary)
+}
+
+/// The line printed when `state`'s last validation ran at its current iteration.
+fn validation_line(state: &TrainerState) -> Option<String> {
+    let v = state
+        .validations
+        .last()
+        .filter(|v| v.iteration == state.iteration)?;
+    let tilt: Vec<String> = v
+        .mean_abs_roll_deg
+        .iter()
+        .zip(&v.mean_abs_pitch_deg)
+        .map(|(r, p)| format!("{r:.2}/{p:.2}"))
+        .collect();
+    Some(format!(
+        "validation at iteration {}: goals per stage {:?}, mean return {:.0}, \
+         |roll|/|pitch| deg [{}]{}",
+        v.iteration,
+        v.successes,
+        v.mean_return,
+        tilt.join(", "),
+        if state.best_iteration == Some(v.iteration) {
+            " (best so far)"
+        } else {
+            ""
+        }
+    ))
+}
+
+/// The progress bar's message after iteration `r`.
+fn progress_message(r: &IterationRecord) -> String {
+    format!(
+        "stage {} (w {:.2})  success {}  return {}  {:.0} steps/s",
+        r.stage,
+        r.weight,
+        r.success_rate_window
+            .map_or("-".into(), |s| format!("{:.0}%", s * 100.0)),
+        r.episodic_return.map_or("-".into(), |v| format!("{v:.0}")),
+        r.sps
+    )
+}
+
+/// Writes `<out>/summary.json` from the final state and returns it.
+fn write_summary(state: &TrainerState, config: &TrainConfig, out: &Path) -> Result<Summary> {
+    let summary = Summary {
+        iterations: state.iteration,
+        global_step: state.global_step,
+        episodes: state.episodes,
+        final_stage: state.curriculum.stage(),
+        final_weight: state.curriculum.weight(),
+        best_mean_return_per_stage: best_per_stage(state, config),
+        wall_s: state.log.last().map_or(0.0, |r| r.wall_s),
+        best_iteration: state.best_iteration,
+        validations: state.validations.clone(),
+    };
+    let text = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(out.join("summary.json"), text)
+        .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
     Ok(summary)
 }
 
@@ -243,16 +259,10 @@ pub struct Summary {
 }
 
 /// Reads one value of a record.
-type Series = (&'static str, RGBColor, fn(&IterationRecord) -> Option<f32>);
-
-const BLUE: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
-const GREEN: RGBColor = RGBColor(44, 160, 44);
-const RED_: RGBColor = RGBColor(214, 39, 40);
+type Series = (&'static str, [u8; 3], fn(&IterationRecord) -> Option<f32>);
 
 /// The training curves: one panel per diagnostic, against environment steps.
 pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
-    ensure_font()?;
     let panels: [(&str, Vec<Series>); 6] = [
         (
             "episodic return",
@@ -263,7 +273,7 @@ pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
             vec![
                 ("success (window)", BLUE, |r| r.success_rate_window),
                 ("success (iteration)", ORANGE, |r| r.success_rate_iteration),
-                ("terrain weight w", RED_, |r| Some(r.weight)),
+                ("terrain weight w", RED, |r| Some(r.weight)),
             ],
         ),
         (
@@ -291,63 +301,41 @@ pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
         ),
         ("env steps/s", vec![("SPS", BLUE, |r| Some(r.sps))]),
     ];
-    let (w, h) = (1500u32, 820u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let areas = root.split_evenly((2, 3));
-        let x_max = log.last().map_or(1.0, |r| r.global_step as f32).max(1.0);
-        for (area, (title, series)) in areas.iter().zip(panels) {
-            let vals: Vec<f32> = log
-                .iter()
-                .flat_map(|r| series.iter().filter_map(move |s| (s.2)(r)))
-                .filter(|v| v.is_finite())
-                .collect();
-            let lo = vals.iter().copied().fold(f32::INFINITY, f32::min);
-            let hi = vals.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            let (lo, hi) = if lo.is_finite() && hi > lo {
-                (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
-            } else if lo.is_finite() {
-                (lo - 1.0, lo + 1.0)
-            } else {
-                (0.0, 1.0)
-            };
-            let mut chart = ChartBuilder::on(area)
-                .caption(title, ("sans-serif", 18))
-                .margin(10)
-                .x_label_area_size(34)
-                .y_label_area_size(56)
-                .build_cartesian_2d(0f32..x_max, lo..hi)
-                .map_err(draw_err)?;
-            chart
-                .configure_mesh()
-                .x_desc("environment steps")
-                .label_style(("sans-serif", 12))
-                .draw()
-                .map_err(draw_err)?;
-            for (name, color, f) in series {
-                chart
-                    .draw_series(LineSeries::new(
-                        log.iter().filter_map(|r| {
-                            f(r).filter(|v| v.is_finite())
-                                .map(|v| (r.global_step as f32, v))
-                        }),
-                        color.stroke_width(2),
-                    ))
-                    .map_err(draw_err)?
-                    .label(name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(draw_err)?;
-        }
-        root.present().map_err(draw_err)?;
-    }
-    save_rgb(path, w, h, buf)
+    let x_max = log.last().map_or(1.0, |r| r.global_step as f32).max(1.0);
+    let curve = |(name, rgb, f): Series| Curve {
+        name: name.into(),
+        rgb,
+        points: log
+            .iter()
+            .filter_map(|r| {
+                f(r).filter(|v| v.is_finite())
+                    .map(|v| (r.global_step as f32, v))
+            })
+            .collect(),
+    };
+    let panels: Vec<Panel> = panels
+        .into_iter()
+        .map(|(title, series)| Panel {
+            title: title.into(),
+            x_desc: "environment steps".into(),
+            y_desc: None,
+            x_range: (0.0, x_max),
+            y_axis: YAxis::Padded,
+            y_label_area: None,
+            curves: series.into_iter().map(curve).collect(),
+        })
+        .collect();
+    let opts = ChartOptions {
+        width: 1500,
+        height: 820,
+        rows: 2,
+        cols: 3,
+        title_size: 18,
+        label_size: 12,
+        margin: 10,
+        x_label_area: 34,
+        y_label_area: 56,
+    };
+    vw_viz::save_chart_png(path, &panels, &opts)
+        .with_context(|| format!("drawing {}", path.display()))
 }
