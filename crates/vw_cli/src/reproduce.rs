@@ -17,7 +17,7 @@ use clap::Args;
 use serde::Serialize;
 use vw_eval::{EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory};
 use vw_policy::Learner;
-use vw_rl::{Trainer, find_checkpoint};
+use vw_rl::{TrainConfig, Trainer, find_checkpoint};
 
 use crate::eval::{learned_factory, run_eval};
 use crate::terrain::{RuggedSource, StagesArgs, stages};
@@ -109,34 +109,71 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
     // Fail before training, not after it, on a run no report row can name.
     let learner = config.learner()?;
     let t = Instant::now();
-    if args.pretrain_swae {
-        let swae_dir = args.out.join("swae");
-        println!(
-            "[2/4] pretraining the SWAE encoder -> {}",
-            swae_dir.display()
-        );
-        if !(args.resume && swae_dir.join("weights.bpk").is_file()) {
-            crate::swae::train_cmd(
-                &crate::swae::TrainArgs {
-                    config: None,
-                    data: None,
-                    out: swae_dir.clone(),
-                    epochs: None,
-                    seed: None,
-                    quiet: false,
-                },
-                assets,
-            )?;
-        }
-        config.encoder = Some(std::path::absolute(&swae_dir).unwrap_or(swae_dir));
-    } else {
+    encoder_phase(args, &mut config, assets)?;
+    timing.swae_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    train_phase(args, config, &train_dir, assets)?;
+    timing.train_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    eval_phase(args, learner, &train_dir, assets)?;
+    timing.eval_s = t.elapsed().as_secs_f64();
+    timing.total_s = start.elapsed().as_secs_f64();
+    std::fs::write(
+        args.out.join("timing.json"),
+        serde_json::to_string_pretty(&timing)?,
+    )?;
+    println!(
+        "reproduced in {:.1} min (terrain {:.0} s, swae {:.0} s, training {:.0} s, evaluation {:.0} s)",
+        timing.total_s / 60.0,
+        timing.terrain_s,
+        timing.swae_s,
+        timing.train_s,
+        timing.eval_s
+    );
+    Ok(())
+}
+
+/// Step 2: with `--pretrain-swae`, trains an encoder into `<out>/swae` (kept on
+/// `--resume`) and points `config` at it; else the bundled one stays.
+fn encoder_phase(args: &ReproduceArgs, config: &mut TrainConfig, assets: &Path) -> Result<()> {
+    if !args.pretrain_swae {
         println!(
             "[2/4] reusing the bundled SWAE encoder ({}; --pretrain-swae trains a new one)",
             vw_swae::bundled_encoder_dir(assets).display()
         );
+        return Ok(());
     }
-    timing.swae_s = t.elapsed().as_secs_f64();
+    let swae_dir = args.out.join("swae");
+    println!(
+        "[2/4] pretraining the SWAE encoder -> {}",
+        swae_dir.display()
+    );
+    if !(args.resume && swae_dir.join("weights.bpk").is_file()) {
+        crate::swae::train_cmd(
+            &crate::swae::TrainArgs {
+                config: None,
+                data: None,
+                out: swae_dir.clone(),
+                epochs: None,
+                seed: None,
+                quiet: false,
+            },
+            assets,
+        )?;
+    }
+    config.encoder = Some(std::path::absolute(&swae_dir).unwrap_or(swae_dir));
+    Ok(())
+}
 
+/// Step 3: PPO through the curriculum into `train_dir`, resumed when asked and possible.
+fn train_phase(
+    args: &ReproduceArgs,
+    config: TrainConfig,
+    train_dir: &Path,
+    assets: &Path,
+) -> Result<()> {
     println!(
         "[3/4] PPO, {} curriculum, {} steps -> {}",
         match config.curriculum.mode {
@@ -146,15 +183,23 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         config.total_steps,
         train_dir.display()
     );
-    let t = Instant::now();
-    let trainer = if args.resume && find_checkpoint(&train_dir).is_some() {
-        Trainer::resume(assets, &train_dir)?
+    let trainer = if args.resume && find_checkpoint(train_dir).is_some() {
+        Trainer::resume(assets, train_dir)?
     } else {
-        Trainer::new(config, assets, &train_dir)?
+        Trainer::new(config, assets, train_dir)?
     };
-    train(trainer, &train_dir)?;
-    timing.train_s = t.elapsed().as_secs_f64();
+    train(trainer, train_dir)?;
+    Ok(())
+}
 
+/// Step 4: Table I. The trained `learner` (its best validated policy, else the last
+/// checkpoint), the other learner as bundled, and the three planners.
+fn eval_phase(
+    args: &ReproduceArgs,
+    learner: Learner,
+    train_dir: &Path,
+    assets: &Path,
+) -> Result<()> {
     let other = match learner {
         Learner::Rl => Learner::RlResidual,
         Learner::RlResidual => Learner::Rl,
@@ -164,7 +209,6 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
          optimistic, naive -> {}",
         args.out.display()
     );
-    let t = Instant::now();
     // The best validated policy (held-out tasks, never the evaluation's), else the last.
     let best = train_dir.join(vw_rl::BEST_DIR);
     let policy = if best.join(vw_rl::checkpoint::MANIFEST_FILE).is_file() {
@@ -190,20 +234,5 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
         env: vw_env::EnvConfig::default(),
         ..EvalConfig::default()
     };
-    run_eval(&eval, &approaches, assets, &args.out)?;
-    timing.eval_s = t.elapsed().as_secs_f64();
-    timing.total_s = start.elapsed().as_secs_f64();
-    std::fs::write(
-        args.out.join("timing.json"),
-        serde_json::to_string_pretty(&timing)?,
-    )?;
-    println!(
-        "reproduced in {:.1} min (terrain {:.0} s, swae {:.0} s, training {:.0} s, evaluation {:.0} s)",
-        timing.total_s / 60.0,
-        timing.terrain_s,
-        timing.swae_s,
-        timing.train_s,
-        timing.eval_s
-    );
-    Ok(())
+    run_eval(&eval, &approaches, assets, &args.out)
 }

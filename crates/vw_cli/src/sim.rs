@@ -191,6 +191,15 @@ fn drive_meta(a: &DriveArgs, start: &VehicleState) -> EpisodeMeta {
     }
 }
 
+/// What a drive produced: every state (the settled start first), the commands that led
+/// to them, the fault that ended it (if one did) and its wall time.
+struct Drive {
+    states: Vec<VehicleState>,
+    commands: Vec<vw_sim::DriveCommand>,
+    fault: Option<String>,
+    wall_s: f64,
+}
+
 fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
     let map = load_terrain(&a.terrain, assets)?;
     let script = CommandScript::preset_or_file(&a.commands)?;
@@ -200,36 +209,12 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
     let mut recorder = (a.record || a.gif)
         .then(|| DriveRecorder::new(drive_meta(a, &start), &sim, &start))
         .transpose()?;
-    let mut states = vec![start];
-    let t0 = std::time::Instant::now();
-    let mut fault = None;
-    let mut commands = Vec::new();
-    for cmd in script.control_steps(cfg.control_dt) {
-        match sim.step(cmd) {
-            Ok(s) => {
-                commands.push(cmd);
-                states.push(s);
-                if let Some(r) = recorder.as_mut() {
-                    r.step(&sim, [cmd.speed, cmd.steering], &s)?;
-                }
-                // Off the course the vehicle only falls: end the drive there.
-                if !s.on_map {
-                    break;
-                }
-            }
-            Err(SimError::Fault(f)) => {
-                fault = Some(f.to_string());
-                break;
-            }
-            Err(e) => return Err(e.into()),
-        }
-    }
-    let wall_s = t0.elapsed().as_secs_f64();
+    let run = drive_script(&mut sim, &script, cfg.control_dt, start, recorder.as_mut())?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let end = run.states.last().unwrap_or(&start);
     if let Some(r) = recorder {
-        let end = states.last().unwrap_or(&start);
-        let how = match (&fault, end.flipped, end.on_map) {
+        let how = match (&run.fault, end.flipped, end.on_map) {
             (Some(f), _, _) => format!("fault: {f}"),
             (None, true, _) => "rolled_over".into(),
             (None, false, false) => "off_map".into(),
@@ -246,8 +231,73 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
         }
     }
     let csv = a.out.join("trajectory.csv");
-    write_csv(&csv, &states, &commands)?;
-    let end = states.last().unwrap_or(&start);
+    write_csv(&csv, &run.states, &run.commands)?;
+    let summary = summarize(a, &sim, &start, end, &run);
+    let png = a.out.join("trajectory.png");
+    trajectory_png(&png, &map, a, &run.states, &start, end)?;
+    let json = a.out.join("summary.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("cannot write {}", json.display()))?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    println!(
+        "wrote {}, {}, {}",
+        csv.display(),
+        png.display(),
+        json.display()
+    );
+    Ok(())
+}
+
+/// Steps `script` from `start` until it ends, the vehicle leaves the map or the physics
+/// faults, feeding `recorder` on the way.
+fn drive_script(
+    sim: &mut Simulator,
+    script: &CommandScript,
+    control_dt: f32,
+    start: VehicleState,
+    mut recorder: Option<&mut DriveRecorder>,
+) -> Result<Drive> {
+    let mut states = vec![start];
+    let t0 = std::time::Instant::now();
+    let mut fault = None;
+    let mut commands = Vec::new();
+    for cmd in script.control_steps(control_dt) {
+        match sim.step(cmd) {
+            Ok(s) => {
+                commands.push(cmd);
+                states.push(s);
+                if let Some(r) = recorder.as_mut() {
+                    r.step(sim, [cmd.speed, cmd.steering], &s)?;
+                }
+                // Off the course the vehicle only falls: end the drive there.
+                if !s.on_map {
+                    break;
+                }
+            }
+            Err(SimError::Fault(f)) => {
+                fault = Some(f.to_string());
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(Drive {
+        states,
+        commands,
+        fault,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The drive's `summary.json`.
+fn summarize(
+    a: &DriveArgs,
+    sim: &Simulator,
+    start: &VehicleState,
+    end: &VehicleState,
+    run: &Drive,
+) -> DriveSummary {
+    let states = &run.states;
     let distance: f32 = states
         .windows(2)
         .map(|w| {
@@ -256,7 +306,14 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
             .sqrt()
         })
         .sum();
-    let summary = DriveSummary {
+    let max_abs_deg = |f: fn(&VehicleState) -> f32| {
+        states
+            .iter()
+            .map(|s| f(s).abs())
+            .fold(0.0, f32::max)
+            .to_degrees()
+    };
+    DriveSummary {
         terrain: a.terrain.clone(),
         commands: a.commands.clone(),
         start: [start.position[0], start.position[1], start.yaw.to_degrees()],
@@ -264,28 +321,30 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
         distance_m: distance,
         sim_time_s: sim.time(),
         physics_steps: sim.physics_steps(),
-        wall_s,
-        real_time_factor: sim.time() / wall_s.max(1e-9),
-        max_abs_roll_deg: states
-            .iter()
-            .map(|s| s.roll.abs())
-            .fold(0.0, f32::max)
-            .to_degrees(),
-        max_abs_pitch_deg: states
-            .iter()
-            .map(|s| s.pitch.abs())
-            .fold(0.0, f32::max)
-            .to_degrees(),
+        wall_s: run.wall_s,
+        real_time_factor: sim.time() / run.wall_s.max(1e-9),
+        max_abs_roll_deg: max_abs_deg(|s| s.roll),
+        max_abs_pitch_deg: max_abs_deg(|s| s.pitch),
         flipped: states.iter().any(|s| s.flipped),
         left_map: states.iter().any(|s| !s.on_map),
-        fault,
-    };
-    let png = a.out.join("trajectory.png");
+        fault: run.fault.clone(),
+    }
+}
+
+/// The chassis path over the terrain's relief, start and end marked.
+fn trajectory_png(
+    path: &Path,
+    map: &Heightmap,
+    a: &DriveArgs,
+    states: &[VehicleState],
+    start: &VehicleState,
+    end: &VehicleState,
+) -> Result<()> {
     let points: Vec<(f32, f32)> = states
         .iter()
         .map(|s| (s.position[0], s.position[1]))
         .collect();
-    ReliefFigure::new(&map)
+    ReliefFigure::new(map)
         .title(format!("vw sim drive: {} on {}", a.commands, a.terrain))
         .overlay(Overlay::Path {
             points,
@@ -304,17 +363,7 @@ fn drive(a: &DriveArgs, assets: &Path) -> Result<()> {
             rgb: [20, 20, 20],
             label: "end".into(),
         })
-        .save_png(&png)?;
-    let json = a.out.join("summary.json");
-    std::fs::write(&json, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("cannot write {}", json.display()))?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    println!(
-        "wrote {}, {}, {}",
-        csv.display(),
-        png.display(),
-        json.display()
-    );
+        .save_png(path)?;
     Ok(())
 }
 

@@ -7,6 +7,7 @@ use std::path::Path;
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbaImage};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf32;
 use plotters::element::BitMapElement;
 use plotters::prelude::*;
 use vw_terrain::Heightmap;
@@ -207,9 +208,17 @@ fn draw_map(
     chart
         .draw_series(LineSeries::new(path, RED.stroke_width(2)))
         .map_err(VizError::draw)?;
-    let [x, y, yaw] = track.pose[k];
+    draw_vehicle(&mut chart, track.pose[k], opts.footprint)
+}
+
+/// The vehicle's footprint outline at `[x, y, yaw]`, with a nose line along its heading.
+fn draw_vehicle(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf32, RangedCoordf32>>,
+    [x, y, yaw]: [f32; 3],
+    footprint: [f32; 2],
+) -> Result<(), VizError> {
     let (c, s) = (yaw.cos(), yaw.sin());
-    let [hl, hw] = [opts.footprint[0] / 2.0, opts.footprint[1] / 2.0];
+    let [hl, hw] = [footprint[0] / 2.0, footprint[1] / 2.0];
     let corner = |a: f32, b: f32| (x + a * c - b * s, y + a * s + b * c);
     let outline = vec![
         corner(hl, hw),
