@@ -206,6 +206,26 @@ pub fn markdown(report: &EvalReport) -> String {
     let repeated = report.config.repeats > 1;
     let mut md = String::new();
     let _ = writeln!(md, "# Evaluation: the paper's Table I\n");
+    intro_paragraph(&mut md, report, repeated);
+    table_header(&mut md, &stages);
+    for a in &report.approaches {
+        approach_rows(&mut md, a, &stages, repeated);
+    }
+    return_rows(&mut md, report, &stages);
+    if repeated {
+        repeated_tables(&mut md, report, &stages);
+    } else {
+        wilson_table(&mut md, report, &stages);
+    }
+    common_tilt_table(&mut md, report, &stages);
+    faults_line(&mut md, report);
+    policy_error_lines(&mut md, report);
+    md
+}
+
+/// The paragraph under the title: how many tasks, the seed, and what a cell holds,
+/// which differs when each task ran several times.
+fn intro_paragraph(md: &mut String, report: &EvalReport, repeated: bool) {
     if repeated {
         let j = &report.config.start_jitter;
         let _ = writeln!(
@@ -231,43 +251,50 @@ pub fn markdown(report: &EvalReport) -> String {
             report.config.trials, report.config.seed
         );
     }
-    table_header(&mut md, &stages);
-    for a in &report.approaches {
-        let _ = write!(md, "| {} |", a.name);
-        for s in &a.stages {
-            let text = if repeated {
-                expected_cell_text(s)
-            } else {
+}
+
+/// One approach's row of Table I, followed by the paper's row for it when the paper
+/// reports that approach on any of the stages.
+fn approach_rows(md: &mut String, a: &ApproachResult, stages: &[usize], repeated: bool) {
+    let _ = write!(md, "| {} |", a.name);
+    for s in &a.stages {
+        let text = if repeated {
+            expected_cell_text(s)
+        } else {
+            cell_text(
+                s.successes,
+                s.trials,
+                s.mean_time_s,
+                s.mean_abs_roll_deg,
+                s.mean_abs_pitch_deg,
+            )
+        };
+        let _ = write!(md, " {text} |");
+    }
+    md.push('\n');
+    if stages.iter().any(|&s| paper_cell(&a.name, s).is_some()) {
+        let _ = write!(md, "| {} (*paper*) |", a.name);
+        for &s in stages {
+            let text = paper_cell(&a.name, s).map_or("-".to_string(), |p| {
                 cell_text(
-                    s.successes,
-                    s.trials,
-                    s.mean_time_s,
-                    s.mean_abs_roll_deg,
-                    s.mean_abs_pitch_deg,
+                    p.successes as usize,
+                    25,
+                    Some(p.mean_time_s),
+                    p.mean_abs_roll_deg,
+                    p.mean_abs_pitch_deg,
                 )
-            };
+            });
             let _ = write!(md, " {text} |");
         }
         md.push('\n');
-        if stages.iter().any(|&s| paper_cell(&a.name, s).is_some()) {
-            let _ = write!(md, "| {} (*paper*) |", a.name);
-            for &s in &stages {
-                let text = paper_cell(&a.name, s).map_or("-".to_string(), |p| {
-                    cell_text(
-                        p.successes as usize,
-                        25,
-                        Some(p.mean_time_s),
-                        p.mean_abs_roll_deg,
-                        p.mean_abs_pitch_deg,
-                    )
-                });
-                let _ = write!(md, " {text} |");
-            }
-            md.push('\n');
-        }
     }
+}
+
+/// The last two rows of Table I: every approach's mean return per stage, and the
+/// paper's best RL reward mean beside it.
+fn return_rows(md: &mut String, report: &EvalReport, stages: &[usize]) {
     let _ = write!(md, "| mean return |");
-    for &s in &stages {
+    for &s in stages {
         let best = report
             .approaches
             .iter()
@@ -282,7 +309,7 @@ pub fn markdown(report: &EvalReport) -> String {
         let _ = write!(md, " {best} |");
     }
     let _ = write!(md, "\n| best reward mean, RL (*paper*) |");
-    for &s in &stages {
+    for &s in stages {
         let v = s
             .checked_sub(1)
             .and_then(|i| PAPER_BEST_REWARD.get(i))
@@ -290,12 +317,10 @@ pub fn markdown(report: &EvalReport) -> String {
         let _ = write!(md, " {v} |");
     }
     md.push('\n');
-    if repeated {
-        repeated_tables(&mut md, report, &stages);
-    } else {
-        wilson_table(&mut md, report, &stages);
-    }
-    common_tilt_table(&mut md, report, &stages);
+}
+
+/// The physics faults over every approach and stage, and where the plots are.
+fn faults_line(md: &mut String, report: &EvalReport) {
     let faults: usize = report
         .approaches
         .iter()
@@ -306,8 +331,6 @@ pub fn markdown(report: &EvalReport) -> String {
         md,
         "\nPhysics faults: {faults}. Trajectory plots: `plots/stage<k>_<approach>.png`."
     );
-    policy_error_lines(&mut md, report);
-    md
 }
 
 /// The trials a policy could not finish, one line per approach and stage with the first
