@@ -252,6 +252,36 @@ pub fn train(
     let mut trainer = Trainer::new(config, size, device)?;
     let tc = &config.train;
     let bs = tc.batch_size.min(train.len());
+    check_sets(train, heldout, bs)?;
+    let mut schedule = Schedule::new(config, train, bs);
+    let mut log = Vec::with_capacity(tc.epochs);
+    for epoch in 1..=tc.epochs {
+        let (mean, lr) = schedule.epoch(&mut trainer, train, config, epoch, &mut progress)?;
+        let heldout_rmse_m = heldout_rmse(&trainer, config, heldout, device)?;
+        log.push(EpochRecord {
+            epoch,
+            steps: schedule.step,
+            lr,
+            losses: mean,
+            train_rmse_m: mean.mse.sqrt() * config.model.height_scale,
+            heldout_rmse_m,
+            wall_s: start.elapsed().as_secs_f64(),
+        });
+    }
+    let model = trainer.into_model()?;
+    let norm = training_norm(&model, config, train, device)?;
+    Ok(Trained {
+        model,
+        norm,
+        log,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// A batch needs at least two crops (the sliced Wasserstein term compares a batch with
+/// prior samples), and held-out crops must have the training crops' side.
+fn check_sets(train: &CropDataset, heldout: Option<&CropDataset>, bs: usize) -> Result<()> {
+    let size = train.size();
     if bs < 2 {
         return Err(SwaeError::InvalidInput(format!(
             "{} training crops; need at least 2",
@@ -266,86 +296,132 @@ pub fn train(
             h.size()
         )));
     }
-    let steps_per_epoch = train.len() / bs;
-    let total = steps_per_epoch * tc.epochs;
-    let mut order: Vec<usize> = (0..train.len()).collect();
-    let mut shuffle = ChaCha8Rng::seed_from_u64(config.seed);
-    shuffle.set_stream(SHUFFLE_STREAM);
-    let len = train.crop_len();
-    let mut batch = vec![0.0f32; bs * len];
-    let mut log = Vec::with_capacity(tc.epochs);
-    let mut step = 0usize;
-    for epoch in 1..=tc.epochs {
-        for i in (1..order.len()).rev() {
-            let j = shuffle.random_range(0..=i);
-            order.swap(i, j);
+    Ok(())
+}
+
+/// What carries from one epoch to the next: the batch order and the seeded stream that
+/// reshuffles it, the batch buffer, and the optimiser steps taken so far out of the
+/// total that the cosine schedule spans.
+struct Schedule {
+    order: Vec<usize>,
+    shuffle: ChaCha8Rng,
+    batch: Vec<f32>,
+    bs: usize,
+    steps_per_epoch: usize,
+    step: usize,
+    total: usize,
+}
+
+impl Schedule {
+    fn new(config: &SwaeConfig, train: &CropDataset, bs: usize) -> Self {
+        let steps_per_epoch = train.len() / bs;
+        let mut shuffle = ChaCha8Rng::seed_from_u64(config.seed);
+        shuffle.set_stream(SHUFFLE_STREAM);
+        Self {
+            order: (0..train.len()).collect(),
+            shuffle,
+            batch: vec![0.0f32; bs * train.crop_len()],
+            bs,
+            steps_per_epoch,
+            step: 0,
+            total: steps_per_epoch * config.train.epochs,
         }
+    }
+
+    /// One epoch: a Fisher-Yates reshuffle of the order, then one Adam step per full
+    /// batch (a last partial batch is dropped). Returns the mean loss terms over the
+    /// epoch's steps and the learning rate of its last step.
+    fn epoch(
+        &mut self,
+        trainer: &mut Trainer,
+        train: &CropDataset,
+        config: &SwaeConfig,
+        epoch: usize,
+        progress: &mut impl FnMut(&Progress),
+    ) -> Result<(StepLosses, f64)> {
+        let tc = &config.train;
+        for i in (1..self.order.len()).rev() {
+            let j = self.shuffle.random_range(0..=i);
+            self.order.swap(i, j);
+        }
+        let len = train.crop_len();
         let mut sum = StepLosses::default();
         let mut lr = tc.learning_rate;
-        for chunk in order.chunks_exact(bs) {
-            for (dst, &idx) in batch.chunks_exact_mut(len).zip(chunk) {
+        for chunk in self.order.chunks_exact(self.bs) {
+            for (dst, &idx) in self.batch.chunks_exact_mut(len).zip(chunk) {
                 dst.copy_from_slice(train.crop(idx));
             }
-            lr = cosine_lr(tc.learning_rate, tc.final_lr_fraction, step, total);
-            let l = trainer.step(&batch, bs, lr)?;
+            lr = cosine_lr(
+                tc.learning_rate,
+                tc.final_lr_fraction,
+                self.step,
+                self.total,
+            );
+            let l = trainer.step(&self.batch, self.bs, lr)?;
             sum.loss += l.loss;
             sum.mse += l.mse;
             sum.l1 += l.l1;
             sum.swd += l.swd;
-            step += 1;
+            self.step += 1;
             progress(&Progress {
                 epoch,
                 epochs: tc.epochs,
-                step,
-                total_steps: total,
+                step: self.step,
+                total_steps: self.total,
                 last: l,
             });
         }
-        let k = steps_per_epoch.max(1) as f32;
+        let k = self.steps_per_epoch.max(1) as f32;
         let mean = StepLosses {
             loss: sum.loss / k,
             mse: sum.mse / k,
             l1: sum.l1 / k,
             swd: sum.swd / k,
         };
-        let heldout_rmse_m = match heldout {
-            Some(h) if !h.is_empty() => {
-                let plain = trainer.model()?.valid();
-                Some(reconstruction_rmse(
-                    &plain,
-                    &config.model,
-                    h,
-                    &device.clone().inner(),
-                )?)
-            }
-            _ => None,
-        };
-        log.push(EpochRecord {
-            epoch,
-            steps: step,
-            lr,
-            losses: mean,
-            train_rmse_m: mean.mse.sqrt() * config.model.height_scale,
-            heldout_rmse_m,
-            wall_s: start.elapsed().as_secs_f64(),
-        });
+        Ok((mean, lr))
     }
-    let model = trainer.into_model()?;
+}
+
+/// Reconstruction RMSE (m) of the current network on the held-out crops; `None` without
+/// a held-out set or with an empty one.
+fn heldout_rmse(
+    trainer: &Trainer,
+    config: &SwaeConfig,
+    heldout: Option<&CropDataset>,
+    device: &Device,
+) -> Result<Option<f32>> {
+    match heldout {
+        Some(h) if !h.is_empty() => {
+            let plain = trainer.model()?.valid();
+            Ok(Some(reconstruction_rmse(
+                &plain,
+                &config.model,
+                h,
+                &device.clone().inner(),
+            )?))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// The latent normalisation statistics, over the first `train.norm_crops` training
+/// crops (all of them when that is 0).
+fn training_norm(
+    model: &Swae,
+    config: &SwaeConfig,
+    train: &CropDataset,
+    device: &Device,
+) -> Result<LatentNorm> {
+    let tc = &config.train;
     let norm_set = if tc.norm_crops == 0 {
         train.clone()
     } else {
         train.head(tc.norm_crops)
     };
-    let norm = latent_norm(
+    latent_norm(
         &model.encoder,
         &config.model,
         &norm_set,
         &device.clone().inner(),
-    )?;
-    Ok(Trained {
-        model,
-        norm,
-        log,
-        wall_s: start.elapsed().as_secs_f64(),
-    })
+    )
 }
