@@ -183,35 +183,20 @@ impl RockCrawlEnv {
         if !action.iter().all(|a| a.is_finite()) {
             return Err(EnvError::InvalidAction { action });
         }
-        let episode = self
-            .episode
-            .as_ref()
-            .ok_or(EnvError::NeedsReset("before the first reset"))?;
-        if episode.done {
-            return Err(EnvError::NeedsReset("after the episode ended"));
-        }
-        let goal = episode.task.goal;
+        let episode = self.running()?;
+        let (goal, last_action) = (episode.task.goal, episode.last_action);
         // The command as the drive receives it, clipped to the action box.
         let applied: Action =
             std::array::from_fn(|i| action[i].clamp(ACTION_LOW[i], ACTION_HIGH[i]));
-        let action_change = match episode.last_action {
+        let action_change = match last_action {
             Some(last) => [(applied[0] - last[0]).abs(), (applied[1] - last[1]).abs()],
             None => [0.0; 2],
         };
-        let command = DriveCommand::from_normalized(applied[0], applied[1], self.sim.model())?;
-        let result = self.sim.step(command);
-        let max_steps = self.config.max_steps();
-        let reward_cfg = self.config.reward;
-        let radius = self.config.task.success_radius;
-
-        let (state, fault) = match result {
-            Ok(state) => (Some(state), None),
-            Err(SimError::Fault(f)) => (None, Some(f.to_string())),
-            Err(e) => return Err(e.into()),
-        };
-        let obs = match &state {
-            Some(s) => self.observe(s, goal)?,
-            None => episode.last_obs.clone(),
+        let simulated = self.simulate(applied)?;
+        // A faulted state has no observation: the last valid one stands.
+        let obs = match &simulated {
+            Simulated::State(s) => self.observe(s, goal)?,
+            Simulated::Fault(_) => self.running()?.last_obs.clone(),
         };
         let Some(episode) = self.episode.as_mut() else {
             return Err(EnvError::NeedsReset("before the first reset"));
@@ -219,79 +204,16 @@ impl RockCrawlEnv {
         episode.steps += 1;
         episode.last_action = Some(applied);
         let time = episode.steps as f32 * self.config.sim.control_dt;
-
-        let (info, terminated, truncated) = match (state, fault) {
-            (Some(s), _) => {
-                let distance = distance_to(&s, goal);
-                let progress = episode.distance - distance;
-                let travelled = (s.position[0] - episode.last_position[0])
-                    .hypot(s.position[1] - episode.last_position[1]);
-                let dt = self.config.sim.control_dt;
-                let tilt_rate = [
-                    wrap_angle(s.roll - episode.last_tilt[0]) / dt,
-                    wrap_angle(s.pitch - episode.last_tilt[1]) / dt,
-                ];
-                episode.distance = distance;
-                episode.last_position = s.position;
-                episode.last_tilt = [s.roll, s.pitch];
-                let termination = if distance <= radius {
-                    Some(Termination::Goal)
-                } else if s.flipped {
-                    Some(Termination::RolledOver)
-                } else if !s.on_map {
-                    Some(Termination::OffMap)
-                } else {
-                    None
-                };
-                let terminated = termination.is_some();
-                let truncated = !terminated && episode.steps >= max_steps;
-                let outcome = StepOutcome {
-                    progress,
-                    roll: s.roll,
-                    pitch: s.pitch,
-                    distance,
-                    travelled,
-                    action_change,
-                    tilt_rate,
-                    success: termination == Some(Termination::Goal),
-                    failure: matches!(
-                        termination,
-                        Some(Termination::RolledOver | Termination::OffMap)
-                    ),
-                    timed_out: truncated,
-                };
-                let info = StepInfo {
-                    terms: reward_cfg.terms(&outcome),
-                    roll: s.roll,
-                    pitch: s.pitch,
-                    tilt_rate,
-                    distance_to_goal: distance,
-                    progress,
-                    success: outcome.success,
-                    time,
-                    position: s.position,
-                    termination,
-                };
-                (info, terminated, truncated)
+        let (info, terminated, truncated) = match simulated {
+            Simulated::State(s) => {
+                let motion = episode.advance(&s, goal, self.config.sim.control_dt);
+                let steps = episode.steps;
+                step_info(&self.config, &s, &motion, action_change, steps, time)
             }
             // A physics fault ends the episode without reward, as a truncation: it is the
             // simulator's failure, not a state of the task, and the state it left is not
             // trustworthy (the observation is the last valid one).
-            (None, fault) => {
-                let info = StepInfo {
-                    terms: RewardTerms::default(),
-                    roll: 0.0,
-                    pitch: 0.0,
-                    tilt_rate: [0.0; 2],
-                    distance_to_goal: episode.distance,
-                    progress: 0.0,
-                    success: false,
-                    time,
-                    position: episode.last_position,
-                    termination: Some(Termination::Fault(fault.unwrap_or_default())),
-                };
-                (info, false, true)
-            }
+            Simulated::Fault(fault) => (fault_info(episode, fault, time), false, true),
         };
         episode.done = terminated || truncated;
         episode.last_obs = obs.clone();
@@ -302,6 +224,30 @@ impl RockCrawlEnv {
             truncated,
             info,
         })
+    }
+
+    /// The running episode: an error before the first reset and after the episode ended.
+    fn running(&self) -> Result<&Episode> {
+        let episode = self
+            .episode
+            .as_ref()
+            .ok_or(EnvError::NeedsReset("before the first reset"))?;
+        if episode.done {
+            return Err(EnvError::NeedsReset("after the episode ended"));
+        }
+        Ok(episode)
+    }
+
+    /// Drives the simulator one control step with the clipped command. A physics fault is
+    /// an outcome of the step (the episode is truncated), any other simulator error is an
+    /// error of the env.
+    fn simulate(&mut self, applied: Action) -> Result<Simulated> {
+        let command = DriveCommand::from_normalized(applied[0], applied[1], self.sim.model())?;
+        match self.sim.step(command) {
+            Ok(state) => Ok(Simulated::State(state)),
+            Err(SimError::Fault(f)) => Ok(Simulated::Fault(f.to_string())),
+            Err(e) => Err(e.into()),
+        }
     }
 
     fn observe(&self, state: &VehicleState, goal: [f32; 2]) -> Result<Observation> {
@@ -324,4 +270,119 @@ impl RockCrawlEnv {
 
 fn distance_to(state: &VehicleState, goal: [f32; 2]) -> f32 {
     (goal[0] - state.position[0]).hypot(goal[1] - state.position[1])
+}
+
+/// What one control step of the simulator left: the vehicle's state, or a physics
+/// fault's message.
+enum Simulated {
+    State(VehicleState),
+    Fault(String),
+}
+
+/// How the vehicle moved over one step: the new distance to the goal, the progress
+/// towards it, the distance covered in the plane, and the roll and pitch rates (rad/s).
+struct Motion {
+    distance: f32,
+    progress: f32,
+    travelled: f32,
+    tilt_rate: [f32; 2],
+}
+
+impl Episode {
+    /// Measures the step's motion against the last distance, position and tilt, then
+    /// makes `s` the new reference for the next step.
+    fn advance(&mut self, s: &VehicleState, goal: [f32; 2], dt: f32) -> Motion {
+        let distance = distance_to(s, goal);
+        let progress = self.distance - distance;
+        let travelled =
+            (s.position[0] - self.last_position[0]).hypot(s.position[1] - self.last_position[1]);
+        let tilt_rate = [
+            wrap_angle(s.roll - self.last_tilt[0]) / dt,
+            wrap_angle(s.pitch - self.last_tilt[1]) / dt,
+        ];
+        self.distance = distance;
+        self.last_position = s.position;
+        self.last_tilt = [s.roll, s.pitch];
+        Motion {
+            distance,
+            progress,
+            travelled,
+            tilt_rate,
+        }
+    }
+}
+
+/// The task's terminal states, checked in this order: at the goal, rolled over, off the
+/// map.
+fn termination(s: &VehicleState, distance: f32, radius: f32) -> Option<Termination> {
+    if distance <= radius {
+        Some(Termination::Goal)
+    } else if s.flipped {
+        Some(Termination::RolledOver)
+    } else if !s.on_map {
+        Some(Termination::OffMap)
+    } else {
+        None
+    }
+}
+
+/// The info of a step that left a valid state, its reward terms included, with whether
+/// it ended the episode in a terminal state (`terminated`) or at the time limit after
+/// `steps` steps of `time` seconds in all (`truncated`).
+fn step_info(
+    config: &EnvConfig,
+    s: &VehicleState,
+    motion: &Motion,
+    action_change: [f32; 2],
+    steps: usize,
+    time: f32,
+) -> (StepInfo, bool, bool) {
+    let termination = termination(s, motion.distance, config.task.success_radius);
+    let terminated = termination.is_some();
+    let truncated = !terminated && steps >= config.max_steps();
+    let outcome = StepOutcome {
+        progress: motion.progress,
+        roll: s.roll,
+        pitch: s.pitch,
+        distance: motion.distance,
+        travelled: motion.travelled,
+        action_change,
+        tilt_rate: motion.tilt_rate,
+        success: termination == Some(Termination::Goal),
+        failure: matches!(
+            termination,
+            Some(Termination::RolledOver | Termination::OffMap)
+        ),
+        timed_out: truncated,
+    };
+    let info = StepInfo {
+        terms: config.reward.terms(&outcome),
+        roll: s.roll,
+        pitch: s.pitch,
+        tilt_rate: motion.tilt_rate,
+        distance_to_goal: motion.distance,
+        progress: motion.progress,
+        success: outcome.success,
+        time,
+        position: s.position,
+        termination,
+    };
+    (info, terminated, truncated)
+}
+
+/// The info of a step that faulted: no reward, the episode's last valid distance and
+/// position, and the fault's message as the termination.
+fn fault_info(episode: &Episode, fault: String, time: f32) -> StepInfo {
+    StepInfo {
+        terms: RewardTerms::default(),
+        roll: 0.0,
+        pitch: 0.0,
+        tilt_rate: [0.0; 2],
+        distance_to_goal: episode.distance,
+        progress: 0.0,
+        success: false,
+        time,
+        position: episode.last_position,
+        termination: Some(Termination::Fault(fault)),
+    }
 }
