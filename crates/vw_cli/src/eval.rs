@@ -112,6 +112,15 @@ pub fn learned_factory(
     Ok(LearnedPolicyFactory::new(Arc::new(agent), learner.name()))
 }
 
+/// The baselines' parameters from a `--planner-config` file, or their documented defaults.
+pub fn load_planners(path: Option<&Path>) -> Result<PlannersConfig> {
+    let Some(p) = path else {
+        return Ok(PlannersConfig::default());
+    };
+    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+    Ok(PlannersConfig::from_toml(&text, &p.display().to_string())?)
+}
+
 pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
     let env = match &args.env_config {
         Some(p) => EnvConfig::from_file(p)?,
@@ -125,14 +134,7 @@ pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
         seed: args.seed,
         env,
     };
-    let planners = match &args.planner_config {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            PlannersConfig::from_toml(&text, &p.display().to_string())?
-        }
-        None => PlannersConfig::default(),
-    };
+    let planners = load_planners(args.planner_config.as_deref())?;
     let optimistic = Optimistic(planners.optimistic);
     let naive = Naive(planners.naive);
     let recovering = OptimisticRecovery(planners.optimistic, planners.recovery);

@@ -12,7 +12,6 @@ use vw_eval::{
     EvalConfig, Naive, Optimistic, OptimisticRecovery, PolicyFactory, StartJitter, TrialKey,
     run_observed,
 };
-use vw_planners::PlannersConfig;
 use vw_policy::Learner;
 use vw_record::{EpisodeRecorder, trial_meta, trial_stem};
 
@@ -72,14 +71,7 @@ pub struct ReplayArgs {
 
 /// A fresh-policy factory for `name`.
 fn factory(args: &ReplayArgs, assets: &Path) -> Result<Box<dyn PolicyFactory>> {
-    let planners = match &args.planner_config {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            PlannersConfig::from_toml(&text, &p.display().to_string())?
-        }
-        None => PlannersConfig::default(),
-    };
+    let planners = crate::eval::load_planners(args.planner_config.as_deref())?;
     Ok(match args.approach.trim() {
         "optimistic" => Box::new(Optimistic(planners.optimistic)),
         "naive" => Box::new(Naive(planners.naive)),
