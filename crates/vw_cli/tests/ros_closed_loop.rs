@@ -2,9 +2,9 @@
 //! (`ROS_IP` / `ROS_HOSTNAME` = 127.0.0.1). Built and run with `--features ros`; needs
 //! `roscore` on the PATH (`apt-get install ros-core`; CI installs it).
 //!
-//! 1. The bundled policy (`rl` when `assets/policy` holds one, else the residual) reaches
-//!    the goal on at least 4 of the first 5 stage-2 trials that the same policy solves in
-//!    the in-process environment (`vw eval`'s tasks and code).
+//! 1. The bundled residual (`assets/policy_residual`, `VW_ROS_TEST_POLICY` picks another
+//!    policy directory) reaches the goal on at least 4 of the first 5 stage-2 trials that
+//!    the same policy solves in the in-process environment (`vw eval`'s tasks and code).
 //! 2. With the map publisher stopped mid-run, the node commands zero within the map age
 //!    limit (plus one decision period) and logs why.
 
@@ -19,7 +19,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, Termination};
-use vw_policy::{ActionPrior, Agent, LearnedPolicy};
+use vw_policy::{Agent, LearnedPolicy};
 
 const VW: &str = env!("CARGO_BIN_EXE_vw");
 
@@ -27,18 +27,13 @@ fn assets() -> PathBuf {
     vw_terrain::asset_dir()
 }
 
-/// The bundled `rl` policy if there is one, else the bundled residual.
+/// The policy the loop drives with: `VW_ROS_TEST_POLICY` if set, else the bundled
+/// residual. The deployment criterion names the end-to-end `rl` once it meets its own
+/// acceptance (docs/results/end_to_end.md) and the residual until then.
 fn bundled_policy() -> PathBuf {
-    let e2e = assets().join("policy");
-    let end_to_end = Agent::load(&e2e, &assets())
-        .map(|a| a.action_prior() == ActionPrior::None)
-        .unwrap_or(false);
-    let residual = assets().join("policy_residual");
-    if end_to_end || !residual.exists() {
-        e2e
-    } else {
-        residual
-    }
+    std::env::var_os("VW_ROS_TEST_POLICY")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| assets().join("policy_residual"))
 }
 
 /// A roscore on its own port, killed on drop.
