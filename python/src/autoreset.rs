@@ -12,8 +12,8 @@ use std::path::Path;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use vw_env::{
-    Action, EnvConfig, EnvError, ObservationSpace, ResetInfo, ResetOptions, RewardTerms,
-    RockCrawlEnv, StepInfo, VecStep,
+    Action, EnvConfig, ObservationSpace, ResetInfo, ResetOptions, RewardTerms, RockCrawlEnv,
+    StepInfo, VecStep,
 };
 
 use crate::errors::{Kind, err};
@@ -78,14 +78,7 @@ pub struct Envs {
 }
 
 /// One environment's step: `(obs, reward, terminated, truncated, info, final_obs)`.
-type One = (
-    vw_env::Observation,
-    f32,
-    bool,
-    bool,
-    StepInfo,
-    Option<vw_env::Observation>,
-);
+type One = vw_env::EnvStep;
 
 impl Envs {
     /// `n` environments on one shared terrain built from `config`; `n >= 1` (the
@@ -151,15 +144,7 @@ impl Envs {
 
     /// Steps every environment with its action under the autoreset mode.
     pub fn step(&mut self, actions: &[Action]) -> vw_env::Result<VecStep> {
-        if actions.len() != self.envs.len() {
-            return Err(EnvError::ActionCount {
-                expected: self.envs.len(),
-                got: actions.len(),
-            });
-        }
-        if let Some(bad) = actions.iter().find(|a| !a.iter().all(|v| v.is_finite())) {
-            return Err(EnvError::InvalidAction { action: *bad });
-        }
+        vw_env::check_actions(self.envs.len(), actions)?;
         let (mode, seed) = (self.mode, self.next_seed.take());
         let results: Vec<One> = self
             .envs
@@ -172,24 +157,7 @@ impl Envs {
                 step_one(env, finished, action, mode, seed)
             })
             .collect::<vw_env::Result<_>>()?;
-        let n = results.len();
-        let mut out = VecStep {
-            obs: Vec::with_capacity(n),
-            rewards: Vec::with_capacity(n),
-            terminated: Vec::with_capacity(n),
-            truncated: Vec::with_capacity(n),
-            infos: Vec::with_capacity(n),
-            final_obs: Vec::with_capacity(n),
-        };
-        for (obs, reward, terminated, truncated, info, final_obs) in results {
-            out.obs.push(obs);
-            out.rewards.push(reward);
-            out.terminated.push(terminated);
-            out.truncated.push(truncated);
-            out.infos.push(info);
-            out.final_obs.push(final_obs);
-        }
-        Ok(out)
+        Ok(results.into_iter().collect())
     }
 }
 

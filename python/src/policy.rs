@@ -50,6 +50,32 @@ fn unlocked(priors: &mut Mutex<PriorBank>) -> &mut PriorBank {
     priors.get_mut().unwrap_or_else(PoisonError::into_inner)
 }
 
+impl Policy {
+    /// One observation from a `(crop_size, crop_size)` crop, roll and pitch 0; a crop of
+    /// another shape is an `ObservationError`.
+    fn observation(
+        &self,
+        crop: &PyReadonlyArray2<'_, f32>,
+        heading_error: f32,
+        speed: f32,
+    ) -> PyResult<Observation> {
+        let n = self.crop_size;
+        if crop.shape() != [n, n] {
+            return Err(err(
+                Kind::Observation,
+                format!("crop must have shape ({n}, {n}), got {:?}", crop.shape()),
+            ));
+        }
+        Ok(Observation {
+            heading_error,
+            speed,
+            roll: 0.0,
+            pitch: 0.0,
+            crop: crop.as_array().iter().copied().collect(),
+        })
+    }
+}
+
 #[pymethods]
 impl Policy {
     /// Loads the `learner` policy (`rl`, the paper's end-to-end learner, or
@@ -110,14 +136,8 @@ impl Policy {
         roll: Option<f32>,
         pitch: Option<f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let n = self.crop_size;
-        if crop.shape() != [n, n] {
-            return Err(err(
-                Kind::Observation,
-                format!("crop must have shape ({n}, {n}), got {:?}", crop.shape()),
-            ));
-        }
-        let (roll, pitch) = match (self.agent.uses_tilt(), roll, pitch) {
+        let mut obs = self.observation(&crop, heading_error, speed)?;
+        (obs.roll, obs.pitch) = match (self.agent.uses_tilt(), roll, pitch) {
             (true, Some(r), Some(p)) => (r, p),
             (true, _, _) => {
                 return Err(err(
@@ -127,13 +147,6 @@ impl Policy {
                 ));
             }
             (false, r, p) => (r.unwrap_or(0.0), p.unwrap_or(0.0)),
-        };
-        let obs = Observation {
-            heading_error,
-            speed,
-            roll,
-            pitch,
-            crop: crop.as_array().iter().copied().collect(),
         };
         let actions = self
             .agent
@@ -160,19 +173,10 @@ impl Policy {
         roll: f32,
         pitch: f32,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let n = self.crop_size;
-        if crop.shape() != [n, n] {
-            return Err(err(
-                Kind::Observation,
-                format!("crop must have shape ({n}, {n}), got {:?}", crop.shape()),
-            ));
-        }
         let obs = Observation {
-            heading_error,
-            speed,
             roll,
             pitch,
-            crop: crop.as_array().iter().copied().collect(),
+            ..self.observation(&crop, heading_error, speed)?
         };
         let one = std::slice::from_ref(&obs);
         let prior = unlocked(&mut self.priors)

@@ -17,6 +17,17 @@ def _scalar(obs: Mapping[str, Any], key: str) -> float:
     return float(a[0])
 
 
+def _core_args(obs: Mapping[str, Any]) -> tuple[np.ndarray, float, float]:
+    """``(crop, heading_error, speed)`` of a ``RockCrawlEnv`` observation, checked."""
+    for key in ("crop", "heading_error", "speed"):
+        if key not in obs:
+            raise _core.ObservationError(f"the observation has no {key!r}")
+    crop = np.ascontiguousarray(obs["crop"], dtype=np.float32)
+    if crop.ndim != 2:
+        raise _core.ObservationError(f"obs['crop'] must be 2-D, got shape {crop.shape}")
+    return crop, _scalar(obs, "heading_error"), _scalar(obs, "speed")
+
+
 class Policy:
     """A trained Vertiwheel policy: the frozen SWAE encoder of the elevation crop, the
     observation normaliser and the actor's mean (no exploration noise). ``learner="rl"``
@@ -108,16 +119,8 @@ class Policy:
         Raises:
             ObservationError: a missing key, a crop of the wrong shape, a non-finite value.
         """
-        for key in ("crop", "heading_error", "speed"):
-            if key not in obs:
-                raise _core.ObservationError(f"the observation has no {key!r}")
-        crop = np.ascontiguousarray(obs["crop"], dtype=np.float32)
-        if crop.ndim != 2:
-            raise _core.ObservationError(f"obs['crop'] must be 2-D, got shape {crop.shape}")
         return self._core.act(
-            crop,
-            _scalar(obs, "heading_error"),
-            _scalar(obs, "speed"),
+            *_core_args(obs),
             None if roll is None else float(roll),
             None if pitch is None else float(pitch),
         )
@@ -138,16 +141,8 @@ class Policy:
         Raises:
             ObservationError: as ``act``.
         """
-        for key in ("crop", "heading_error", "speed"):
-            if key not in obs:
-                raise _core.ObservationError(f"the observation has no {key!r}")
-        crop = np.ascontiguousarray(obs["crop"], dtype=np.float32)
-        if crop.ndim != 2:
-            raise _core.ObservationError(f"obs['crop'] must be 2-D, got shape {crop.shape}")
         return self._core.features(
-            crop,
-            _scalar(obs, "heading_error"),
-            _scalar(obs, "speed"),
+            *_core_args(obs),
             0.0 if roll is None else float(roll),
             0.0 if pitch is None else float(pitch),
         )

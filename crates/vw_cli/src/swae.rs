@@ -356,18 +356,7 @@ fn loss_png(path: &Path, log: &[EpochRecord]) -> Result<()> {
             },
         ],
     };
-    let opts = ChartOptions {
-        width: 1100,
-        height: 420,
-        rows: 1,
-        cols: 2,
-        title_size: 20,
-        label_size: 13,
-        margin: 12,
-        x_label_area: 36,
-        y_label_area: 50,
-    };
-    vw_viz::save_chart_png(path, &[loss, rmse], &opts)
+    vw_viz::save_chart_png(path, &[loss, rmse], &ChartOptions::default())
         .with_context(|| format!("drawing {}", path.display()))
 }
 

@@ -29,6 +29,49 @@ pub struct VecStep {
     pub final_obs: Vec<Option<Observation>>,
 }
 
+/// One environment's part of a [`VecStep`]: `(obs, reward, terminated, truncated, info,
+/// final_obs)`.
+pub type EnvStep = (Observation, f32, bool, bool, StepInfo, Option<Observation>);
+
+impl FromIterator<EnvStep> for VecStep {
+    /// Gathers the environments' parts in order.
+    fn from_iter<I: IntoIterator<Item = EnvStep>>(iter: I) -> Self {
+        let iter = iter.into_iter();
+        let n = iter.size_hint().0;
+        let mut out = VecStep {
+            obs: Vec::with_capacity(n),
+            rewards: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            infos: Vec::with_capacity(n),
+            final_obs: Vec::with_capacity(n),
+        };
+        for (obs, reward, terminated, truncated, info, final_obs) in iter {
+            out.obs.push(obs);
+            out.rewards.push(reward);
+            out.terminated.push(terminated);
+            out.truncated.push(truncated);
+            out.infos.push(info);
+            out.final_obs.push(final_obs);
+        }
+        out
+    }
+}
+
+/// Errors unless there is one action per environment and every value is finite.
+pub fn check_actions(num_envs: usize, actions: &[Action]) -> Result<()> {
+    if actions.len() != num_envs {
+        return Err(EnvError::ActionCount {
+            expected: num_envs,
+            got: actions.len(),
+        });
+    }
+    if let Some(bad) = actions.iter().find(|a| !a.iter().all(|v| v.is_finite())) {
+        return Err(EnvError::InvalidAction { action: *bad });
+    }
+    Ok(())
+}
+
 /// Environments that step together, in parallel (rayon).
 ///
 /// Autoreset rule ("same-step", as Stable-Baselines3's `VecEnv`): when an environment
@@ -102,16 +145,8 @@ impl VecEnv {
 
     /// Steps every environment with its action, autoresetting finished ones.
     pub fn step(&mut self, actions: &[Action]) -> Result<VecStep> {
-        if actions.len() != self.envs.len() {
-            return Err(EnvError::ActionCount {
-                expected: self.envs.len(),
-                got: actions.len(),
-            });
-        }
-        if let Some(bad) = actions.iter().find(|a| !a.iter().all(|v| v.is_finite())) {
-            return Err(EnvError::InvalidAction { action: *bad });
-        }
-        let results: Vec<(Observation, f32, bool, bool, StepInfo, Option<Observation>)> = self
+        check_actions(self.envs.len(), actions)?;
+        let results: Vec<EnvStep> = self
             .envs
             .par_iter_mut()
             .zip(actions.par_iter())
@@ -132,22 +167,6 @@ impl VecEnv {
                 }
             })
             .collect::<Result<_>>()?;
-        let mut out = VecStep {
-            obs: Vec::with_capacity(results.len()),
-            rewards: Vec::with_capacity(results.len()),
-            terminated: Vec::with_capacity(results.len()),
-            truncated: Vec::with_capacity(results.len()),
-            infos: Vec::with_capacity(results.len()),
-            final_obs: Vec::with_capacity(results.len()),
-        };
-        for (obs, reward, terminated, truncated, info, final_obs) in results {
-            out.obs.push(obs);
-            out.rewards.push(reward);
-            out.terminated.push(terminated);
-            out.truncated.push(truncated);
-            out.infos.push(info);
-            out.final_obs.push(final_obs);
-        }
-        Ok(out)
+        Ok(results.into_iter().collect())
     }
 }
