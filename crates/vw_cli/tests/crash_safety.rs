@@ -11,26 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::stderr;
+use common::{stderr, tiny_train_config};
 use vw_rl::checkpoint::CHECKPOINT_DIR;
 use vw_rl::{find_checkpoint, load_checkpoint};
 
-/// 24 iterations of 2 envs x 16 steps, a checkpoint every 2, no validation.
-const TINY: &str = r#"
-total_steps = 768
-checkpoint_every = 2
-[ppo]
-num_envs = 2
-num_steps = 16
-num_minibatches = 2
-update_epochs = 2
-[warm_start]
-samples = 32
-epochs = 2
-minibatch = 16
-[validation]
-every = 0
-"#;
+/// `tiny_train_config(768, EVERY)`: 24 iterations of 32 samples, a checkpoint every 2.
 const ITERATIONS: usize = 24;
 const EVERY: usize = 2;
 
@@ -128,7 +113,7 @@ fn run_until(mut child: Child, run: &Path, start: usize, moment: Moment) -> (usi
 fn killed_ten_times_and_resumed_the_run_ends_complete() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("tiny.toml");
-    std::fs::write(&cfg, TINY).unwrap();
+    std::fs::write(&cfg, tiny_train_config(768, EVERY)).unwrap();
     let run = dir.path().join("run");
     let mut rng = Rng(30);
     let mut resumed_from = 0;
@@ -195,7 +180,7 @@ fn killed_ten_times_and_resumed_the_run_ends_complete() {
 /// A run of 4 iterations (2 checkpoints) in `dir/run`.
 fn short_run(dir: &Path) -> PathBuf {
     let cfg = dir.join("short.toml");
-    std::fs::write(&cfg, TINY.replace("768", "128")).unwrap();
+    std::fs::write(&cfg, tiny_train_config(128, EVERY)).unwrap();
     let run = dir.join("run");
     let out = vw()
         .args(["train", "--config", cfg.to_str().unwrap()])
@@ -271,7 +256,7 @@ fn a_full_disk_while_checkpointing_is_an_error_and_keeps_the_last_checkpoint() {
 fn a_log_that_cannot_be_written_stops_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("short.toml");
-    std::fs::write(&cfg, TINY.replace("768", "128")).unwrap();
+    std::fs::write(&cfg, tiny_train_config(128, EVERY)).unwrap();
     let run = dir.path().join("run");
     // A directory where the log file should be: every write of it fails.
     std::fs::create_dir_all(run.join("train_log.csv")).unwrap();

@@ -9,7 +9,7 @@ mod common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{stderr, vw};
+use common::{stderr, tiny_train_config, vw};
 
 fn is_gif(path: &std::path::Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.starts_with(b"GIF89a"))
@@ -83,23 +83,6 @@ fn recording_without_the_converters_python_is_a_clear_error() {
     assert!(stderr(&run).contains("unknown approach `teleport`"));
 }
 
-/// 60 iterations of 2 envs x 16 steps, no validation, no checkpoint until the end.
-const TINY: &str = r#"
-total_steps = 1920
-checkpoint_every = 100
-[ppo]
-num_envs = 2
-num_steps = 16
-num_minibatches = 2
-update_epochs = 2
-[warm_start]
-samples = 32
-epochs = 2
-minibatch = 16
-[validation]
-every = 0
-"#;
-
 fn scalars(run: &std::path::Path) -> Vec<vw_record::Scalar> {
     let Ok(entries) = std::fs::read_dir(run.join("tb")) else {
         return Vec::new();
@@ -119,7 +102,8 @@ fn scalars(run: &std::path::Path) -> Vec<vw_record::Scalar> {
 fn training_curves_are_readable_while_the_run_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("train.toml");
-    std::fs::write(&cfg, TINY).unwrap();
+    // 60 iterations of 32 samples, no checkpoint until the end.
+    std::fs::write(&cfg, tiny_train_config(1920, 100)).unwrap();
     let run = dir.path().join("run");
     let mut child = Command::new(env!("CARGO_BIN_EXE_vw"))
         .args(["train", "--config", cfg.to_str().unwrap(), "--out"])
