@@ -177,31 +177,18 @@ fn step_one(
         let step_info = reset_step_info(&info, first.roll, first.pitch);
         return Ok((first, 0.0, false, false, step_info, None));
     }
-    let step = env.step(action)?;
-    let done = step.terminated || step.truncated;
-    match (done, mode) {
-        (false, _) => Ok((step.obs, step.reward, false, false, step.info, None)),
-        (true, Autoreset::SameStep) => {
-            let (first, _) = env.reset(None, ResetOptions::default())?;
-            Ok((
-                first,
-                step.reward,
-                step.terminated,
-                step.truncated,
-                step.info,
-                Some(step.obs),
-            ))
-        }
-        (true, Autoreset::NextStep) => {
-            *finished = true;
-            Ok((
-                step.obs,
-                step.reward,
-                step.terminated,
-                step.truncated,
-                step.info,
-                None,
-            ))
-        }
+    if mode == Autoreset::SameStep {
+        return vw_env::step_and_autoreset(env, action);
     }
+    // next_step: a finished episode returns its last observation; the next call resets.
+    let step = env.step(action)?;
+    *finished = step.terminated || step.truncated;
+    Ok((
+        step.obs,
+        step.reward,
+        step.terminated,
+        step.truncated,
+        step.info,
+        None,
+    ))
 }

@@ -30,4 +30,4 @@ pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace}
 pub use task::{
     FootprintFit, Task, TaskConfig, footprint_fit, goal_range, sample_task, wrap_angle,
 };
-pub use vector::{EnvStep, VecEnv, VecStep, check_actions};
+pub use vector::{EnvStep, VecEnv, VecStep, check_actions, step_and_autoreset};

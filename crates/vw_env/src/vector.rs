@@ -72,6 +72,24 @@ pub fn check_actions(num_envs: usize, actions: &[Action]) -> Result<()> {
     Ok(())
 }
 
+/// One environment's step under same-step autoreset (see [`VecEnv`]): a finished
+/// episode is reset at once, its last observation in `final_obs`.
+pub fn step_and_autoreset(env: &mut RockCrawlEnv, action: Action) -> Result<EnvStep> {
+    let step = env.step(action)?;
+    if !(step.terminated || step.truncated) {
+        return Ok((step.obs, step.reward, false, false, step.info, None));
+    }
+    let (first, _) = env.reset(None, ResetOptions::default())?;
+    Ok((
+        first,
+        step.reward,
+        step.terminated,
+        step.truncated,
+        step.info,
+        Some(step.obs),
+    ))
+}
+
 /// Environments that step together, in parallel (rayon).
 ///
 /// Autoreset rule ("same-step", as Stable-Baselines3's `VecEnv`): when an environment
@@ -150,22 +168,7 @@ impl VecEnv {
             .envs
             .par_iter_mut()
             .zip(actions.par_iter())
-            .map(|(env, &action)| {
-                let step = env.step(action)?;
-                if step.terminated || step.truncated {
-                    let (first, _) = env.reset(None, ResetOptions::default())?;
-                    Ok((
-                        first,
-                        step.reward,
-                        step.terminated,
-                        step.truncated,
-                        step.info,
-                        Some(step.obs),
-                    ))
-                } else {
-                    Ok((step.obs, step.reward, false, false, step.info, None))
-                }
-            })
+            .map(|(env, &action)| step_and_autoreset(env, action))
             .collect::<Result<_>>()?;
         Ok(results.into_iter().collect())
     }
