@@ -123,7 +123,7 @@ impl Policy {
     }
 
     /// The action `[speed, steering]` (each in [-1, 1]) for one observation; `roll` and
-    /// `pitch` (rad) are needed only by a policy trained with `ppo.tilt_input`.
+    /// `pitch` (rad) are needed only by a policy trained with `experimental.tilt_input`.
     // pyo3 extracts arguments by value; the borrow guard is what is passed.
     #[allow(clippy::needless_pass_by_value)]
     #[pyo3(signature = (crop, heading_error, speed, roll=None, pitch=None))]
@@ -142,7 +142,7 @@ impl Policy {
             (true, _, _) => {
                 return Err(err(
                     Kind::Observation,
-                    "this policy was trained with roll and pitch as input (ppo.tilt_input): \
+                    "this policy was trained with roll and pitch as input (experimental.tilt_input): \
                      pass roll= and pitch= (rad, as info['roll'] and info['pitch'])",
                 ));
             }
@@ -160,7 +160,7 @@ impl Policy {
 
     /// The policy's input row for one observation before its normaliser
     /// (`vw_policy::FeatureExtractor`: `[latent, heading_error, speed]`, then the prior's
-    /// action for `rl_residual`, then roll and pitch with `ppo.tilt_input`). Steps the
+    /// action for `rl_residual`, then roll and pitch with `experimental.tilt_input`). Steps the
     /// prior's controller like `act` does, so call `reset` first for a fresh episode.
     #[allow(clippy::needless_pass_by_value)]
     #[pyo3(signature = (crop, heading_error, speed, roll=0.0, pitch=0.0))]

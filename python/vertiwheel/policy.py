@@ -95,7 +95,7 @@ class Policy:
     @property
     def needs_tilt(self) -> bool:
         """Whether ``act`` needs ``roll`` and ``pitch`` (a policy trained with
-        ``ppo.tilt_input``; the bundled one does not)."""
+        ``experimental.tilt_input``; the bundled one does not)."""
         return self._core.needs_tilt
 
     def reset(self) -> None:

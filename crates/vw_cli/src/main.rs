@@ -64,6 +64,9 @@ enum Command {
     /// Pretrain, evaluate and benchmark the SWAE elevation encoder.
     #[command(subcommand)]
     Swae(swae::SwaeCommand),
+    /// Rewrite run configs and checkpoints of an earlier layout in today's (loading
+    /// already reads them; this makes the files say so).
+    Upgrade(train::UpgradeArgs),
 }
 
 fn main() -> ExitCode {
@@ -108,6 +111,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Swae(cmd) => swae::run(cmd, &assets),
         Command::Replay(args) => replay::run(&args, &assets),
         Command::Train(args) => train::run(&args, &assets),
+        Command::Upgrade(args) => train::upgrade(&args),
         Command::Reproduce(args) => reproduce::run(&args, &assets),
     }
 }

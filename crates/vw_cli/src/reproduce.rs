@@ -176,10 +176,7 @@ fn train_phase(
 ) -> Result<()> {
     println!(
         "[3/4] PPO, {} curriculum, {} steps -> {}",
-        match config.curriculum.mode {
-            vw_rl::CurriculumMode::Threshold => "threshold",
-            vw_rl::CurriculumMode::Adaptive => "adaptive",
-        },
+        config.curriculum_name(),
         config.total_steps,
         train_dir.display()
     );

@@ -5,10 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use vw_rl::{
-    CurriculumMode, IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage,
-    find_checkpoint,
-};
+use vw_rl::{IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage, find_checkpoint};
 
 use vw_policy::Learner;
 use vw_viz::palette::{BLUE, GREEN, ORANGE, RED};
@@ -36,7 +33,8 @@ pub struct TrainArgs {
     /// Overrides the config's total environment steps.
     #[arg(long)]
     pub total_steps: Option<u64>,
-    /// Overrides the curriculum mode: threshold (the paper's) or adaptive.
+    /// Overrides the curriculum: threshold (the paper's) or adaptive
+    /// (`[experimental.adaptive_curriculum]`, its defaults unless the config sets them).
     #[arg(long)]
     pub curriculum: Option<String>,
 }
@@ -59,11 +57,13 @@ pub fn config_from(args: &TrainArgs) -> Result<TrainConfig> {
         config.total_steps = t;
     }
     if let Some(m) = &args.curriculum {
-        config.curriculum.mode = match m.as_str() {
-            "threshold" => CurriculumMode::Threshold,
-            "adaptive" => CurriculumMode::Adaptive,
+        let adaptive = &mut config.experimental.adaptive_curriculum;
+        match m.as_str() {
+            "threshold" => *adaptive = None,
+            // A config's own adaptive parameters stay; otherwise the defaults.
+            "adaptive" => *adaptive = Some(adaptive.unwrap_or_default()),
             other => bail!("unknown curriculum `{other}`: use threshold or adaptive"),
-        };
+        }
     }
     config.validate()?;
     Ok(config)
@@ -338,4 +338,26 @@ pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
     };
     vw_viz::save_chart_png(path, &panels, &opts)
         .with_context(|| format!("drawing {}", path.display()))
+}
+
+/// `vw upgrade`: run configs and checkpoints rewritten in today's layout.
+#[derive(Debug, Args)]
+pub struct UpgradeArgs {
+    /// Run configs (`.toml`) or checkpoint / exported policy directories.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+pub fn upgrade(args: &UpgradeArgs) -> Result<()> {
+    for path in &args.paths {
+        let changed = vw_rl::migrate::upgrade_files(path)
+            .with_context(|| format!("upgrading {}", path.display()))?;
+        if changed.is_empty() {
+            println!("{}: already in today's layout", path.display());
+        }
+        for file in changed {
+            println!("rewrote {}", file.display());
+        }
+    }
+    Ok(())
 }

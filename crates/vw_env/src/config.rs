@@ -9,6 +9,7 @@ use vw_terrain::{
 };
 
 use crate::error::{EnvError, Result};
+use crate::legacy::upgrade_env_table;
 use crate::reward::RewardConfig;
 use crate::task::TaskConfig;
 
@@ -123,12 +124,16 @@ impl EnvConfig {
         self.reward.validate()
     }
 
-    /// Parses TOML; `origin` names it in errors.
+    /// Parses TOML (an older layout is read into today's: [`upgrade_env_table`]);
+    /// `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| EnvError::ConfigParse {
+        let parse = |e: toml::de::Error| EnvError::ConfigParse {
             origin: origin.to_string(),
             message: e.to_string(),
-        })?;
+        };
+        let mut table: toml::Table = toml::from_str(text).map_err(parse)?;
+        upgrade_env_table(&mut table)?;
+        let cfg: Self = table.try_into().map_err(parse)?;
         cfg.validate()?;
         Ok(cfg)
     }

@@ -12,6 +12,7 @@ use crate::config::EnvConfig;
 use crate::error::{EnvError, Result};
 use crate::info::{ResetInfo, StepInfo, Termination};
 use crate::reward::{RewardTerms, StepOutcome};
+use crate::shaping::RewardShaping;
 use crate::spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
 use crate::task::{Task, sample_task, wrap_angle};
 
@@ -45,6 +46,8 @@ pub struct Step {
 #[derive(Debug)]
 pub struct RockCrawlEnv {
     config: EnvConfig,
+    /// Extra reward terms (training experiments; the paper's reward by default).
+    shaping: RewardShaping,
     sim: Simulator,
     sampler: CropSampler,
     rng: ChaCha8Rng,
@@ -80,6 +83,7 @@ impl RockCrawlEnv {
         let sampler = CropSampler::new(config.crop)?;
         Ok(Self {
             config,
+            shaping: RewardShaping::default(),
             sim,
             sampler,
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -90,6 +94,19 @@ impl RockCrawlEnv {
     /// The configuration.
     pub fn config(&self) -> &EnvConfig {
         &self.config
+    }
+
+    /// Adds the extra reward terms of `shaping` from the next step on (a training
+    /// experiment's `[experimental.reward]`; the default is the paper's reward).
+    pub fn set_reward_shaping(&mut self, shaping: RewardShaping) -> Result<()> {
+        shaping.validate()?;
+        self.shaping = shaping;
+        Ok(())
+    }
+
+    /// The extra reward terms in use.
+    pub fn reward_shaping(&self) -> &RewardShaping {
+        &self.shaping
     }
 
     /// The terrain.
@@ -208,7 +225,15 @@ impl RockCrawlEnv {
             Simulated::State(s) => {
                 let motion = episode.advance(&s, goal, self.config.sim.control_dt);
                 let steps = episode.steps;
-                step_info(&self.config, &s, &motion, action_change, steps, time)
+                step_info(
+                    &self.config,
+                    &self.shaping,
+                    &s,
+                    &motion,
+                    action_change,
+                    steps,
+                    time,
+                )
             }
             // A physics fault ends the episode without reward, as a truncation: it is the
             // simulator's failure, not a state of the task, and the state it left is not
@@ -331,6 +356,7 @@ fn termination(s: &VehicleState, distance: f32, radius: f32) -> Option<Terminati
 /// `steps` steps of `time` seconds in all (`truncated`).
 fn step_info(
     config: &EnvConfig,
+    shaping: &RewardShaping,
     s: &VehicleState,
     motion: &Motion,
     action_change: [f32; 2],
@@ -356,7 +382,7 @@ fn step_info(
         timed_out: truncated,
     };
     let info = StepInfo {
-        terms: config.reward.terms(&outcome),
+        terms: config.reward.terms(shaping, &outcome),
         roll: s.roll,
         pitch: s.pitch,
         tilt_rate: motion.tilt_rate,

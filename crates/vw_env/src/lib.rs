@@ -4,7 +4,8 @@
 //!
 //! - [`RockCrawlEnv`]: one vehicle, one terrain, one task at a time.
 //! - [`VecEnv`]: N environments stepped in parallel with an explicit autoreset rule.
-//! - [`RewardConfig`]: the paper's reward, each term reported in [`StepInfo`].
+//! - [`RewardConfig`]: the paper's reward, each term reported in [`StepInfo`];
+//!   [`RewardShaping`]: extra terms for training experiments, off by default.
 //! - [`check_env`]: the Gymnasium contract, checked.
 //! - [`Policy`]: the interface every driver implements.
 
@@ -13,8 +14,10 @@ mod config;
 mod env;
 mod error;
 mod info;
+pub mod legacy;
 mod policy;
 mod reward;
+mod shaping;
 mod spaces;
 mod task;
 mod vector;
@@ -25,7 +28,8 @@ pub use env::{ResetOptions, RockCrawlEnv, Step};
 pub use error::{EnvError, Result};
 pub use info::{ResetInfo, StepInfo, Termination};
 pub use policy::{Policy, PolicyError};
-pub use reward::{RewardConfig, RewardTerms, StepOutcome, TiltBasis};
+pub use reward::{RewardConfig, RewardTerms, StepOutcome};
+pub use shaping::{RewardShaping, TiltBasis};
 pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
 pub use task::{
     FootprintFit, Task, TaskConfig, footprint_fit, goal_range, sample_task, wrap_angle,

@@ -11,7 +11,7 @@ pub struct Observation {
     /// Speed along the vehicle's heading (m/s, negative = reversing).
     pub speed: f32,
     /// Chassis roll (rad, as `StepInfo::roll`): what an IMU on the robot reads. Not in the
-    /// paper's policy input; a policy uses it only with `ppo.tilt_input`.
+    /// paper's policy input; a policy uses it only with `experimental.tilt_input`.
     pub roll: f32,
     /// Chassis pitch (rad, as `StepInfo::pitch`). See `roll`.
     pub pitch: f32,

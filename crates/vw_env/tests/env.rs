@@ -2,8 +2,8 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failure to build the env is a test failure
 
 use vw_env::{
-    EnvConfig, EnvError, ResetOptions, RockCrawlEnv, Task, Termination, TerrainChoice, TiltBasis,
-    VecEnv, check_env,
+    EnvConfig, EnvError, ResetOptions, RewardShaping, RockCrawlEnv, Task, Termination,
+    TerrainChoice, TiltBasis, VecEnv, check_env,
 };
 use vw_terrain::{Pose2, asset_dir};
 
@@ -106,11 +106,22 @@ fn driving_at_the_goal_on_flat_ground_succeeds_with_the_bonus() {
     panic!("did not reach a goal 0.8 m ahead in 15 s");
 }
 
+/// The stage's env with the extra reward terms of `shaping`.
+fn shaped_env(stage: usize, shaping: RewardShaping) -> RockCrawlEnv {
+    let mut e = env(stage);
+    e.set_reward_shaping(shaping).unwrap();
+    e
+}
+
 #[test]
 fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
-    let mut cfg = EnvConfig::stage(4);
-    cfg.reward.tilt_weight = 10.0;
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    let mut e = shaped_env(
+        4,
+        RewardShaping {
+            tilt_weight: 10.0,
+            ..Default::default()
+        },
+    );
     e.reset(Some(11), ResetOptions::default()).unwrap();
     let mut charged = 0;
     for _ in 0..30 {
@@ -129,10 +140,14 @@ fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
     }
     assert!(charged > 0, "a stage-4 drive never tilted");
     // Per metre: the same tilt times the distance the chassis moved over the step.
-    let mut cfg = EnvConfig::stage(4);
-    cfg.reward.tilt_weight = 10.0;
-    cfg.reward.tilt_basis = TiltBasis::Metre;
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    let mut e = shaped_env(
+        4,
+        RewardShaping {
+            tilt_weight: 10.0,
+            tilt_basis: TiltBasis::Metre,
+            ..Default::default()
+        },
+    );
     let (_, info) = e.reset(Some(11), ResetOptions::default()).unwrap();
     let mut last = info.position;
     for _ in 0..10 {
@@ -149,15 +164,18 @@ fn tilt_weight_charges_the_reported_roll_and_pitch_on_rough_ground() {
 }
 
 #[test]
-fn action_rate_charges_the_change_of_the_clipped_command_from_the_second_step() {
-    let mut cfg = EnvConfig::stage(2);
-    cfg.reward.speed_rate_weight = 20.0;
-    cfg.reward.steer_rate_weight = 5.0;
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+fn speed_rate_charges_the_change_of_the_clipped_speed_command_from_the_second_step() {
+    let mut e = shaped_env(
+        2,
+        RewardShaping {
+            speed_rate_weight: 20.0,
+            ..Default::default()
+        },
+    );
     e.reset(Some(3), ResetOptions::default()).unwrap();
     // The first step has nothing to change from; beyond [-1, 1] the command is clipped.
     let actions = [[0.5, 0.2], [0.5, 0.2], [1.7, -0.3], [0.2, -0.3]];
-    let expected = [0.0, 0.0, 20.0 * 0.5 + 5.0 * 0.5, 20.0 * 0.8];
+    let expected = [0.0, 0.0, 20.0 * 0.5, 20.0 * 0.8];
     for (a, want) in actions.into_iter().zip(expected) {
         let s = e.step(a).unwrap();
         assert!(
@@ -179,10 +197,14 @@ fn action_rate_charges_the_change_of_the_clipped_command_from_the_second_step() 
 
 #[test]
 fn tilt_rate_charges_the_squared_change_of_roll_and_pitch_since_the_last_step() {
-    let mut cfg = EnvConfig::stage(4);
-    cfg.reward.tilt_rate_weight = 2.0;
-    let dt = cfg.sim.control_dt;
-    let mut e = RockCrawlEnv::new(cfg, &asset_dir()).unwrap();
+    let mut e = shaped_env(
+        4,
+        RewardShaping {
+            tilt_rate_weight: 2.0,
+            ..Default::default()
+        },
+    );
+    let dt = e.config().sim.control_dt;
     e.reset(Some(11), ResetOptions::default()).unwrap();
     let first = e.step([0.5, 0.2]).unwrap();
     let mut last = (first.info.roll, first.info.pitch);

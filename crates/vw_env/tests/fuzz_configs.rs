@@ -51,7 +51,7 @@ fn env_seeds() -> Vec<Vec<u8>> {
         name: "scan_patches".into(),
     };
     cfg.terrain_seed = Some(7);
-    cfg.reward.tilt_weight = 0.5;
+    cfg.reward.goal_bonus = 2500.0;
     seeds.push(cfg.to_toml().unwrap().into_bytes());
     seeds.push(b"stage = 2\nepisode_seconds = 10.0\n[terrain]\nkind = \"real_scan\"\n".to_vec());
     seeds.push(

@@ -133,7 +133,7 @@ impl Agent {
         self.features.encoder().crop_len()
     }
 
-    /// Whether it reads the chassis roll and pitch (`ppo.tilt_input`) besides the crop,
+    /// Whether it reads the chassis roll and pitch (`experimental.tilt_input`) besides the crop,
     /// the heading error and the speed.
     pub fn uses_tilt(&self) -> bool {
         self.features.tilt_input()

@@ -179,9 +179,45 @@ struct RunView {
     seed: u64,
     #[serde(default)]
     encoder: Option<PathBuf>,
-    ppo: PolicyConfig,
+    ppo: PpoView,
+    #[serde(default)]
+    experimental: ExperimentalView,
     #[serde(default)]
     warm_start: Option<WarmStartView>,
+}
+
+/// `[ppo]`: the policy's fields, and `tilt_input` where runs before `[experimental]`
+/// kept it.
+#[derive(Debug, Deserialize)]
+struct PpoView {
+    #[serde(flatten)]
+    policy: PolicyConfig,
+    #[serde(default)]
+    tilt_input: Option<bool>,
+}
+
+/// The `[experimental]` fields a policy needs (`vw_rl::ExperimentalConfig` holds them
+/// all with their reasons).
+#[derive(Debug, Default, Deserialize)]
+struct ExperimentalView {
+    /// The network also sees the chassis roll and pitch.
+    #[serde(default)]
+    tilt_input: Option<bool>,
+}
+
+impl RunView {
+    /// The policy's config: `[ppo]`'s fields with `tilt_input` from `[experimental]`,
+    /// or from `[ppo]` where runs before that table kept it (not both).
+    fn policy(&self) -> std::result::Result<PolicyConfig, String> {
+        let mut config = self.ppo.policy.clone();
+        match (self.ppo.tilt_input, self.experimental.tilt_input) {
+            (Some(_), Some(_)) => {
+                return Err("tilt_input is set in both [ppo] and [experimental]".into());
+            }
+            (old, new) => config.tilt_input = new.or(old).unwrap_or(false),
+        }
+        Ok(config)
+    }
 }
 
 /// The warm start's size: whether a planner taught the policy.
@@ -237,29 +273,55 @@ pub fn load_policy_checkpoint(dir: &Path, device: &Device) -> Result<PolicyCheck
     let config_path = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&config_path)
         .map_err(|e| AgentError::io("reading", &config_path, e))?;
-    let mut run: RunView = toml::from_str(&text)
+    let run: RunView = toml::from_str(&text)
         .map_err(|e| AgentError::bad_checkpoint(&config_path, e.to_string()))?;
+    let mut config = run
+        .policy()
+        .map_err(|e| AgentError::bad_checkpoint(&config_path, e))?;
     if m.version == 1 {
-        run.ppo.prior_input = false;
+        config.prior_input = false;
     }
-    run.ppo
+    config
         .validate()
         .map_err(|e| AgentError::bad_checkpoint(&config_path, e.to_string()))?;
     let model = load_network(
         dir,
         &m.model,
         (m.obs_dim, m.act_dim),
-        &run.ppo,
+        &config,
         run.seed,
         device,
     )?;
     Ok(PolicyCheckpoint {
         dir: dir.to_path_buf(),
-        config: run.ppo,
+        config,
         encoder: run.encoder,
         encoder_fnv1a64: m.encoder_fnv1a64,
         obs_rms: m.state.obs_rms,
         model,
         teacher_samples: run.warm_start.map(|w| w.samples),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PPO: &str = "seed = 1\n[ppo]\nhidden = [64, 64]\ninit_log_std = -1.2\n\
+        action_scale = [0.4, 1.0]\naction_prior = \"none\"\nnorm_obs = true\nobs_clip = 10.0\n";
+
+    fn policy(text: &str) -> std::result::Result<PolicyConfig, String> {
+        toml::from_str::<RunView>(text).unwrap().policy()
+    }
+
+    #[test]
+    fn tilt_input_is_read_from_experimental_or_from_an_old_ppo_table_but_not_both() {
+        assert!(!policy(PPO).unwrap().tilt_input);
+        let new = format!("{PPO}[experimental]\ntilt_input = true\n");
+        assert!(policy(&new).unwrap().tilt_input);
+        let old = PPO.replace("obs_clip = 10.0\n", "obs_clip = 10.0\ntilt_input = true\n");
+        assert!(policy(&old).unwrap().tilt_input);
+        let both = format!("{old}[experimental]\ntilt_input = false\n");
+        assert!(policy(&both).unwrap_err().contains("both"));
+    }
 }

@@ -22,10 +22,11 @@ pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> vw_env::Action
     ]
 }
 
-/// What a trained policy is, as its run's `[ppo]` table records it (`vw_rl::PpoConfig`
-/// holds the same fields with their defaults and reasons; this is the part a deployed
-/// policy reads). Every field is required but the two added after the first release,
-/// which read as `false` when absent (their networks never saw those inputs).
+/// What a trained policy is, as its run's `[ppo]` table (and `experimental.tilt_input`)
+/// records it (`vw_rl::PpoConfig` holds the same fields with their defaults and reasons;
+/// this is the part a deployed policy reads). Every field is required but the two added
+/// after the first release, which read as `false` when absent (their networks never saw
+/// those inputs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyConfig {
     /// Hidden layer widths of the actor and of the critic (tanh).
@@ -39,8 +40,9 @@ pub struct PolicyConfig {
     /// The network also sees the prior's action mean (ignored without a prior).
     #[serde(default)]
     pub prior_input: bool,
-    /// The network also sees the chassis roll and pitch.
-    #[serde(default)]
+    /// The network also sees the chassis roll and pitch (a run's `experimental.tilt_input`,
+    /// so not read from `[ppo]`).
+    #[serde(default, skip_deserializing)]
     pub tilt_input: bool,
     /// Observations are normalised with the run's running statistics.
     pub norm_obs: bool,

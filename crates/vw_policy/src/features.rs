@@ -1,5 +1,5 @@
 //! The policy's input: `[frozen SWAE latent, heading error, speed]` per observation, then
-//! with `ppo.prior_input` the action prior's mean, then with `ppo.tilt_input` the roll and
+//! with `ppo.prior_input` the action prior's mean, then with `experimental.tilt_input` the roll and
 //! pitch.
 
 use std::sync::Arc;
@@ -46,7 +46,7 @@ impl FeatureExtractor {
         self.prior_input
     }
 
-    /// Whether rows end with the chassis roll and pitch (`ppo.tilt_input`).
+    /// Whether rows end with the chassis roll and pitch (`experimental.tilt_input`).
     pub fn tilt_input(&self) -> bool {
         self.tilt_input
     }

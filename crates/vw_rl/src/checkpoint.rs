@@ -153,8 +153,10 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
     let manifest_path = dir.join(MANIFEST_FILE);
     let text = std::fs::read_to_string(&manifest_path)
         .map_err(|e| RlError::io("reading", &manifest_path, e))?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| RlError::bad_checkpoint(&manifest_path, e.to_string()))?;
+    let bad = |e: serde_json::Error| RlError::bad_checkpoint(&manifest_path, e.to_string());
+    let mut value: serde_json::Value = serde_json::from_str(&text).map_err(bad)?;
+    crate::migrate::upgrade_manifest_json(&mut value)?;
+    let manifest: Manifest = serde_json::from_value(value).map_err(bad)?;
     check_manifest(
         &manifest_path,
         &manifest.format,
@@ -188,7 +190,7 @@ pub fn load_checkpoint(dir: &Path, device: &Device) -> Result<Checkpoint> {
         dir,
         &manifest.model,
         (manifest.obs_dim, manifest.act_dim),
-        &config.ppo.policy(),
+        &config.policy(),
         config.seed,
         device,
     )?;

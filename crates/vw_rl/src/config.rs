@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 use vw_env::EnvConfig;
 
 use crate::error::{Result, RlError};
+use crate::experimental::ExperimentalConfig;
+use crate::migrate::upgrade_run_table;
 use vw_policy::{ActionPrior, Learner, PolicyConfig};
 
 /// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
@@ -95,12 +97,6 @@ pub struct PpoConfig {
     /// observation shows. Default false; `rl_residual` sets it. Ignored without a prior.
     /// Version-1 checkpoints (before the field) read as false.
     pub prior_input: bool,
-    /// The actor and critic also see the chassis roll and pitch (rad, 2 values at the end
-    /// of the row), as an IMU on the robot reads them. Not in the paper, whose input is the
-    /// elevation map, heading error and speed: the map's heights are relative to the
-    /// ground under the vehicle, so the policy cannot tell how far it already leans.
-    /// Default false. Checkpoints from before the field read as false.
-    pub tilt_input: bool,
     /// Normalise observations with running statistics. Default true.
     pub norm_obs: bool,
     /// Clip normalised observations to +-this. Default 10.
@@ -137,7 +133,6 @@ impl Default for PpoConfig {
             action_scale: [0.4, 1.0],
             action_prior: ActionPrior::None,
             prior_input: false,
-            tilt_input: false,
             norm_obs: true,
             obs_clip: 10.0,
             norm_reward: true,
@@ -147,15 +142,16 @@ impl Default for PpoConfig {
 }
 
 impl PpoConfig {
-    /// The fields that define the trained policy (what `vw_policy` reads back).
-    pub fn policy(&self) -> PolicyConfig {
+    /// The fields that define the trained policy (what `vw_policy` reads back), with
+    /// `tilt_input` from the run's `[experimental]` table.
+    pub fn policy(&self, tilt_input: bool) -> PolicyConfig {
         PolicyConfig {
             hidden: self.hidden.clone(),
             init_log_std: self.init_log_std,
             action_scale: self.action_scale,
             action_prior: self.action_prior,
             prior_input: self.prior_input,
-            tilt_input: self.tilt_input,
+            tilt_input,
             norm_obs: self.norm_obs,
             obs_clip: self.obs_clip,
         }
@@ -163,7 +159,7 @@ impl PpoConfig {
 
     /// Whether the network's input ends with the prior's action (`prior_input` with a prior).
     pub fn feeds_prior(&self) -> bool {
-        self.policy().feeds_prior()
+        self.policy(false).feeds_prior()
     }
 
     /// Samples per rollout (`num_envs * num_steps`; at most [`MAX_BATCH`] once validated).
@@ -221,7 +217,7 @@ impl PpoConfig {
                 "must be in [0, 1)",
             ));
         }
-        self.policy().validate()?;
+        self.policy(false).validate()?;
         if let Some(kl) = self.target_kl {
             pos("ppo.target_kl", f64::from(kl))?;
         }
@@ -257,34 +253,22 @@ impl PpoConfig {
     }
 }
 
-/// How the terrain difficulty follows the agent's progress.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CurriculumMode {
-    /// The paper's: fixed stages, promoted when the recent success rate passes the stage's
-    /// threshold.
-    Threshold,
-    /// Beyond the paper (its future work): the interpolation weight `w` moves continuously
-    /// up or down with the recent success rate.
-    Adaptive,
-}
-
-/// The difficulty curriculum.
+/// The paper's difficulty curriculum: fixed stages, promoted when the recent success rate
+/// passes the stage's threshold (the adaptive alternative is
+/// [`ExperimentalConfig::adaptive_curriculum`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CurriculumConfig {
-    /// Default threshold.
-    pub mode: CurriculumMode,
     /// Episodes of the current level the success rate is measured over. Default 50 (the
     /// original's 10 promotes on luck: with 16 envs, 10 episodes finish within a second).
     pub window: usize,
-    /// Threshold mode: success rate that promotes out of stage k (one per stage but the
+    /// Success rate that promotes out of stage k (one per stage but the
     /// last), measured on the training episodes, i.e. with exploration noise. Default
     /// [0.8, 0.75, 0.65] (the original: 1.0, 1.0, 0.8 over 10 episodes; over 50 noisy
     /// episodes even a policy that the deterministic evaluation scores 25/25 rarely passes
     /// 0.9, which stalls the curriculum).
     pub thresholds: Vec<f32>,
-    /// Threshold mode: also promote after this fraction of the run's iterations spent at
+    /// Also promote after this fraction of the run's iterations spent at
     /// one stage, so a fixed budget always reaches the last stage (the original trained
     /// until the thresholds were met, for days). Default 0.2: at most 60 % of the budget
     /// before stage 4. None = thresholds only.
@@ -292,39 +276,27 @@ pub struct CurriculumConfig {
     /// Fraction of the environments that keep driving on easier levels than the current
     /// one, uniformly drawn, so that the policy does not forget them. Default 0.25.
     pub replay_fraction: f32,
-    /// Adaptive mode: the first weight. Default 0.25 (stage 1).
-    pub adaptive_start: f32,
-    /// Adaptive mode: change of `w` per decision. Default 0.05.
-    pub adaptive_step: f32,
-    /// Adaptive mode: raise `w` when the recent success rate is above this. Default 0.8.
-    pub raise_above: f32,
-    /// Adaptive mode: lower `w` when the recent success rate is below this. Default 0.5.
-    pub lower_below: f32,
 }
 
 impl Default for CurriculumConfig {
     fn default() -> Self {
         Self {
-            mode: CurriculumMode::Threshold,
             window: 50,
             thresholds: vec![0.8, 0.75, 0.65],
             max_stage_fraction: Some(0.2),
             replay_fraction: 0.25,
-            adaptive_start: 0.25,
-            adaptive_step: 0.05,
-            raise_above: 0.8,
-            lower_below: 0.5,
         }
     }
 }
 
 impl CurriculumConfig {
-    /// Checks every field against a curriculum of `stages` stages.
-    pub fn validate(&self, stages: usize) -> Result<()> {
+    /// Checks every field against a curriculum of `stages` stages (the thresholds only
+    /// when they are used, `staged`).
+    pub fn validate(&self, stages: usize, staged: bool) -> Result<()> {
         if self.window == 0 {
             return Err(RlError::config("curriculum.window", 0, "must be > 0"));
         }
-        if self.mode == CurriculumMode::Threshold && self.thresholds.len() + 1 < stages {
+        if staged && self.thresholds.len() + 1 < stages {
             return Err(RlError::config(
                 "curriculum.thresholds",
                 format!("{:?}", self.thresholds),
@@ -349,23 +321,6 @@ impl CurriculumConfig {
                 "curriculum.max_stage_fraction",
                 f,
                 "must be in (0, 1]",
-            ));
-        }
-        unit("curriculum.adaptive_start", self.adaptive_start)?;
-        unit("curriculum.raise_above", self.raise_above)?;
-        unit("curriculum.lower_below", self.lower_below)?;
-        if !(self.adaptive_step.is_finite() && self.adaptive_step > 0.0) {
-            return Err(RlError::config(
-                "curriculum.adaptive_step",
-                self.adaptive_step,
-                "must be finite and > 0",
-            ));
-        }
-        if self.lower_below > self.raise_above {
-            return Err(RlError::config(
-                "curriculum.lower_below",
-                self.lower_below,
-                "must not exceed raise_above",
             ));
         }
         Ok(())
@@ -452,10 +407,6 @@ pub struct ValidationConfig {
     /// Base seed of the validation tasks (distinct from training and from the evaluation's
     /// 2024). Default 7000.
     pub seed: u64,
-    /// Also export every validated policy to `<run>/validated/iter_<NNNN>/` (about 70 kB
-    /// each), to study or re-select checkpoints after training; the run itself is
-    /// unchanged. Default false.
-    pub keep_each: bool,
 }
 
 impl Default for ValidationConfig {
@@ -464,7 +415,6 @@ impl Default for ValidationConfig {
             every: 20,
             trials: 50,
             seed: 7000,
-            keep_each: false,
         }
     }
 }
@@ -495,6 +445,8 @@ pub struct TrainConfig {
     pub warm_start: WarmStartConfig,
     /// Best-policy selection on held-out tasks.
     pub validation: ValidationConfig,
+    /// Options beyond the paper, all off by default ([`ExperimentalConfig`]).
+    pub experimental: ExperimentalConfig,
 }
 
 impl Default for TrainConfig {
@@ -509,6 +461,7 @@ impl Default for TrainConfig {
             curriculum: CurriculumConfig::default(),
             warm_start: WarmStartConfig::default(),
             validation: ValidationConfig::default(),
+            experimental: ExperimentalConfig::default(),
         }
     }
 }
@@ -543,7 +496,10 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<()> {
         self.env.validate()?;
         self.ppo.validate()?;
-        self.curriculum.validate(self.env.curriculum.len())?;
+        let adaptive = self.experimental.adaptive_curriculum.is_some();
+        self.curriculum
+            .validate(self.env.curriculum.len(), !adaptive)?;
+        self.experimental.validate()?;
         self.warm_start.validate()?;
         if self.total_steps < self.ppo.batch_size() as u64 {
             return Err(RlError::config(
@@ -558,17 +514,35 @@ impl TrainConfig {
         Ok(())
     }
 
+    /// What the trained policy is: `[ppo]`'s network fields and the experimental inputs.
+    pub fn policy(&self) -> PolicyConfig {
+        self.ppo.policy(self.experimental.tilt_input)
+    }
+
+    /// The curriculum's name: `threshold` (the paper's) or `adaptive`.
+    pub fn curriculum_name(&self) -> &'static str {
+        if self.experimental.adaptive_curriculum.is_some() {
+            "adaptive"
+        } else {
+            "threshold"
+        }
+    }
+
     /// Iterations (rollout + update) of the run.
     pub fn iterations(&self) -> usize {
         (self.total_steps / self.ppo.batch_size() as u64) as usize
     }
 
-    /// Parses and validates TOML; `origin` names it in errors.
+    /// Parses and validates TOML, an older layout read into today's
+    /// ([`upgrade_run_table`]); `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| RlError::ConfigParse {
+        let parse = |e: toml::de::Error| RlError::ConfigParse {
             origin: origin.into(),
             message: e.to_string(),
-        })?;
+        };
+        let mut table: toml::Table = toml::from_str(text).map_err(parse)?;
+        upgrade_run_table(&mut table)?;
+        let cfg: Self = table.try_into().map_err(parse)?;
         cfg.validate()?;
         Ok(cfg)
     }

@@ -5,7 +5,8 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{CurriculumConfig, CurriculumMode};
+use crate::config::CurriculumConfig;
+use crate::experimental::AdaptiveCurriculum;
 
 /// Terrain weights are compared and cached at this resolution.
 pub fn weight_key(w: f32) -> i32 {
@@ -16,6 +17,9 @@ pub fn weight_key(w: f32) -> i32 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CurriculumState {
     config: CurriculumConfig,
+    /// The adaptive curriculum's parameters; `None`: the paper's threshold stages.
+    #[serde(default)]
+    adaptive: Option<AdaptiveCurriculum>,
     /// Stage weights (the paper's `w_k`), easiest first.
     stage_weights: Vec<f32>,
     /// Threshold mode: current stage, 1-based.
@@ -32,11 +36,18 @@ pub struct CurriculumState {
 }
 
 impl CurriculumState {
-    /// The start: stage 1, or `adaptive_start`.
-    pub fn new(config: CurriculumConfig, stage_weights: Vec<f32>) -> Self {
-        let weight = config.adaptive_start;
+    /// The start: stage 1, or the adaptive curriculum's `start`.
+    pub fn new(
+        config: CurriculumConfig,
+        adaptive: Option<AdaptiveCurriculum>,
+        stage_weights: Vec<f32>,
+    ) -> Self {
+        let weight = adaptive.map_or(stage_weights.first().copied().unwrap_or_default(), |a| {
+            a.start
+        });
         Self {
             config,
+            adaptive,
             stage_weights,
             stage: 1,
             weight,
@@ -48,18 +59,18 @@ impl CurriculumState {
 
     /// The weight of the current level.
     pub fn weight(&self) -> f32 {
-        match self.config.mode {
-            CurriculumMode::Threshold => self.stage_weights[self.stage - 1],
-            CurriculumMode::Adaptive => self.weight,
+        match self.adaptive {
+            None => self.stage_weights[self.stage - 1],
+            Some(_) => self.weight,
         }
     }
 
     /// The current stage (threshold mode), or the hardest stage whose weight the adaptive
     /// level has reached (at least 1).
     pub fn stage(&self) -> usize {
-        match self.config.mode {
-            CurriculumMode::Threshold => self.stage,
-            CurriculumMode::Adaptive => self
+        match self.adaptive {
+            None => self.stage,
+            Some(_) => self
                 .stage_weights
                 .iter()
                 .take_while(|&&w| weight_key(w) <= weight_key(self.weight))
@@ -95,7 +106,7 @@ impl CurriculumState {
     /// returns whether it moved.
     pub fn update(&mut self, total_iterations: usize) -> bool {
         self.iterations_at_level += 1;
-        let out_of_time = self.config.mode == CurriculumMode::Threshold
+        let out_of_time = self.adaptive.is_none()
             && self.stage < self.stage_weights.len()
             && self
                 .config
@@ -112,8 +123,8 @@ impl CurriculumState {
             return false;
         }
         let rate = self.success_rate().unwrap_or(0.0);
-        let moved = match self.config.mode {
-            CurriculumMode::Threshold => {
+        let moved = match self.adaptive {
+            None => {
                 let last = self.stage_weights.len();
                 if self.stage < last && rate >= self.config.thresholds[self.stage - 1] {
                     self.stage += 1;
@@ -122,14 +133,13 @@ impl CurriculumState {
                     false
                 }
             }
-            CurriculumMode::Adaptive => {
+            Some(a) => {
                 let lo = self.stage_weights.first().copied().unwrap_or(0.0);
                 let hi = self.stage_weights.last().copied().unwrap_or(1.0);
-                let step = self.config.adaptive_step;
-                let next = if rate > self.config.raise_above {
-                    (self.weight + step).min(hi)
-                } else if rate < self.config.lower_below {
-                    (self.weight - step).max(lo)
+                let next = if rate > a.raise_above {
+                    (self.weight + a.step).min(hi)
+                } else if rate < a.lower_below {
+                    (self.weight - a.step).max(lo)
                 } else {
                     self.weight
                 };
@@ -180,14 +190,12 @@ impl CurriculumState {
 mod tests {
     use super::*;
 
-    fn cfg(mode: CurriculumMode) -> CurriculumConfig {
+    fn cfg() -> CurriculumConfig {
         CurriculumConfig {
-            mode,
             window: 4,
             thresholds: vec![0.75, 0.75, 0.5],
             max_stage_fraction: None,
             replay_fraction: 0.25,
-            ..CurriculumConfig::default()
         }
     }
 
@@ -195,7 +203,7 @@ mod tests {
 
     #[test]
     fn threshold_mode_promotes_only_on_a_full_window_at_the_current_stage() {
-        let mut c = CurriculumState::new(cfg(CurriculumMode::Threshold), W.to_vec());
+        let mut c = CurriculumState::new(cfg(), None, W.to_vec());
         for _ in 0..3 {
             c.record(0.25, true);
         }
@@ -220,7 +228,7 @@ mod tests {
 
     #[test]
     fn threshold_mode_stays_at_the_last_stage_and_replays_earlier_ones() {
-        let mut c = CurriculumState::new(cfg(CurriculumMode::Threshold), W.to_vec());
+        let mut c = CurriculumState::new(cfg(), None, W.to_vec());
         assert_eq!(
             c.env_weights(8),
             vec![0.25; 8],
@@ -244,8 +252,9 @@ mod tests {
         let mut c = CurriculumState::new(
             CurriculumConfig {
                 max_stage_fraction: Some(0.2),
-                ..cfg(CurriculumMode::Threshold)
+                ..cfg()
             },
+            None,
             W.to_vec(),
         );
         // 20 % of 10 iterations: promoted on the second update even with no success.
@@ -261,7 +270,7 @@ mod tests {
 
     #[test]
     fn adaptive_mode_moves_the_weight_both_ways() {
-        let mut c = CurriculumState::new(cfg(CurriculumMode::Adaptive), W.to_vec());
+        let mut c = CurriculumState::new(cfg(), Some(AdaptiveCurriculum::default()), W.to_vec());
         for _ in 0..4 {
             c.record(0.25, true);
         }

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use vw_env::{EnvConfig, Observation, RockCrawlEnv, VecEnv};
+use vw_env::{EnvConfig, Observation, RewardShaping, RockCrawlEnv, VecEnv};
 use vw_terrain::{Heightmap, interpolate};
 
 use crate::curriculum::weight_key;
@@ -40,31 +40,45 @@ impl TerrainCache {
 #[derive(Debug)]
 pub struct TrainingEnvs {
     base: EnvConfig,
+    shaping: RewardShaping,
     cache: TerrainCache,
     weights: Vec<f32>,
     vec: VecEnv,
 }
 
-fn build(base: &EnvConfig, cache: &mut TerrainCache, weights: &[f32]) -> Result<VecEnv> {
+fn build(
+    base: &EnvConfig,
+    shaping: RewardShaping,
+    cache: &mut TerrainCache,
+    weights: &[f32],
+) -> Result<VecEnv> {
     let mut envs = Vec::with_capacity(weights.len());
     for &w in weights {
-        envs.push(RockCrawlEnv::with_terrain(base.clone(), cache.get(w)?)?);
+        let mut env = RockCrawlEnv::with_terrain(base.clone(), cache.get(w)?)?;
+        env.set_reward_shaping(shaping)?;
+        envs.push(env);
     }
     Ok(VecEnv::from_envs(envs)?)
 }
 
 impl TrainingEnvs {
     /// Environments at `weights` (one per environment) blended from `base`'s rugged
-    /// terrain (paper eq. 1: `w * rugged`).
-    pub fn new(base: &EnvConfig, assets: &Path, weights: &[f32]) -> Result<Self> {
+    /// terrain (paper eq. 1: `w * rugged`), rewarded with `shaping`'s extra terms.
+    pub fn new(
+        base: &EnvConfig,
+        shaping: RewardShaping,
+        assets: &Path,
+        weights: &[f32],
+    ) -> Result<Self> {
         base.validate()?;
         let mut cache = TerrainCache {
             rugged: base.terrain_preset()?.build_rugged(assets)?,
             maps: BTreeMap::new(),
         };
-        let vec = build(base, &mut cache, weights)?;
+        let vec = build(base, shaping, &mut cache, weights)?;
         Ok(Self {
             base: base.clone(),
+            shaping,
             cache,
             weights: weights.to_vec(),
             vec,
@@ -73,7 +87,7 @@ impl TrainingEnvs {
 
     /// Rebuilds the environments at new weights (call `reset` afterwards).
     pub fn set_weights(&mut self, weights: &[f32]) -> Result<()> {
-        self.vec = build(&self.base, &mut self.cache, weights)?;
+        self.vec = build(&self.base, self.shaping, &mut self.cache, weights)?;
         self.weights = weights.to_vec();
         Ok(())
     }

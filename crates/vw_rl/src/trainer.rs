@@ -131,7 +131,7 @@ impl Trainer {
     pub fn new(config: TrainConfig, assets: &Path, run_dir: &Path) -> Result<Self> {
         config.validate()?;
         let (encoder, encoder_sum) = load_encoder(&config, assets)?;
-        let features = FeatureExtractor::for_config(encoder, &config.ppo.policy());
+        let features = FeatureExtractor::for_config(encoder, &config.policy());
         let device = Device::default().autodiff();
         let p = &config.ppo;
         let model = ActorCritic::new(
@@ -145,6 +145,7 @@ impl Trainer {
         let optim = AdamConfig::new().with_epsilon(p.adam_eps).init();
         let curriculum = CurriculumState::new(
             config.curriculum.clone(),
+            config.experimental.adaptive_curriculum,
             config.env.curriculum.weights.clone(),
         );
         let state = TrainerState {
@@ -207,7 +208,7 @@ impl Trainer {
                 ),
             ));
         }
-        let features = FeatureExtractor::for_config(encoder, &ck.config.ppo.policy());
+        let features = FeatureExtractor::for_config(encoder, &ck.config.policy());
         let mut optim = AdamConfig::new()
             .with_epsilon(ck.config.ppo.adam_eps)
             .init();
@@ -250,7 +251,7 @@ impl Trainer {
     ) -> Result<Self> {
         let n = config.ppo.num_envs;
         let weights = state.curriculum.env_weights(n);
-        let envs = TrainingEnvs::new(&config.env, assets, &weights)?;
+        let envs = TrainingEnvs::new(&config.env, config.experimental.reward, assets, &weights)?;
         let priors = PriorBank::new(config.ppo.action_prior, n, config.ppo.action_scale);
         std::fs::create_dir_all(run_dir).map_err(|e| RlError::io("creating", run_dir, e))?;
         let mut trainer = Self {

@@ -159,18 +159,18 @@ fn residual_runs_log_the_network_share_against_the_prior() {
     }
 }
 
-/// `ppo.tilt_input`: the network takes the roll and pitch too, and the saved policy reads
+/// `experimental.tilt_input`: the network takes the roll and pitch too, and the saved policy reads
 /// them back as the run's config says.
 #[test]
 fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
     let dir = tempfile::tempdir().unwrap();
     let mut config = tiny(8);
-    config.ppo.tilt_input = true;
+    config.experimental.tilt_input = true;
     let mut trainer = Trainer::new(config.clone(), &assets(), dir.path()).unwrap();
     trainer.run(&mut no_hook()).unwrap();
     let ck_dir = find_checkpoint(dir.path()).unwrap();
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
-    assert!(ck.config.ppo.tilt_input);
+    assert!(ck.config.experimental.tilt_input);
     let latent = vw_swae::FrozenEncoder::load_bundled(&assets())
         .unwrap()
         .latent();
@@ -186,7 +186,7 @@ fn tilt_input_trains_and_the_checkpoint_takes_two_more_inputs() {
         &Default::default(),
     )
     .unwrap();
-    assert!(!bundled.config.ppo.tilt_input);
+    assert!(!bundled.config.experimental.tilt_input);
 }
 
 /// Every network parameter and the observation statistics of a run's checkpoint (the
@@ -308,12 +308,11 @@ fn bad_configs_are_refused_with_the_field_named() {
 }
 
 /// Validation at the start, every 2 iterations and at the end, on one task per stage.
-fn validate_every_two(keep_each: bool) -> ValidationConfig {
+fn validate_every_two() -> ValidationConfig {
     ValidationConfig {
         every: 2,
         trials: 1,
         seed: 7000,
-        keep_each,
     }
 }
 
@@ -321,7 +320,7 @@ fn validate_every_two(keep_each: bool) -> ValidationConfig {
 fn validation_keeps_the_best_policy_on_held_out_tasks() {
     let dir = tempfile::tempdir().unwrap();
     let mut config = tiny(3);
-    config.validation = validate_every_two(false);
+    config.validation = validate_every_two();
     let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
     t.run(&mut no_hook()).unwrap();
     let state = t.state();
@@ -353,7 +352,8 @@ fn keep_each_exports_every_validated_policy_without_changing_the_run() {
     let run = |keep_each: bool| {
         let dir = tempfile::tempdir().unwrap();
         let mut config = tiny(3);
-        config.validation = validate_every_two(keep_each);
+        config.validation = validate_every_two();
+        config.experimental.keep_each = keep_each;
         let mut t = Trainer::new(config, &assets(), dir.path()).unwrap();
         t.run(&mut no_hook()).unwrap();
         let validations = t.state().validations.clone();
@@ -491,14 +491,14 @@ fn learner_labels_pin_the_configs_they_load() {
     assert_eq!(rl, TrainConfig::default());
     assert_eq!(rl.ppo.action_prior, vw_policy::ActionPrior::None);
     assert_eq!(rl.warm_start.samples, 0);
-    assert!(!rl.ppo.tilt_input && !rl.ppo.feeds_prior());
+    assert!(rl.experimental.is_off() && !rl.ppo.feeds_prior());
     assert_eq!(rl.learner().unwrap(), Learner::Rl);
     let residual = TrainConfig::for_learner(Learner::RlResidual);
     assert_eq!(
         residual.ppo.action_prior,
         vw_policy::ActionPrior::OptimisticRecovery
     );
-    assert!(residual.ppo.feeds_prior());
+    assert!(residual.ppo.feeds_prior() && residual.experimental.is_off());
     assert_eq!(residual.learner().unwrap(), Learner::RlResidual);
     // A run with no prior but a planner-cloned warm start is neither.
     let mut taught = rl.clone();

@@ -1,7 +1,7 @@
 """Every kept checkpoint of a run: the tilt margin on the validation tasks and on Table I's.
 
 Usage: checkpoint_margins.py TRAIN_DIR, a run's train directory trained with
-`validation.keep_each = true`, after `vw eval --approach rl --policy D --out D/eval25`
+`experimental.keep_each = true`, after `vw eval --approach rl --policy D --out D/eval25`
 for each `D` in `TRAIN_DIR/validated/iter_*`. Per checkpoint it prints the validation
 goals (50 tasks per stage, seed 7000) and tilt margin against the planners on those tasks
 (`validation_tasks/report.json`), and the goals, stage 3-4 roll/pitch and tilt margin on

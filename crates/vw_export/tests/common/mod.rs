@@ -27,8 +27,11 @@ pub fn tiny_config(tilt_input: bool) -> TrainConfig {
             update_epochs: 2,
             action_prior: vw_policy::ActionPrior::None,
             prior_input: false,
-            tilt_input,
             ..PpoConfig::default()
+        },
+        experimental: vw_rl::ExperimentalConfig {
+            tilt_input,
+            ..Default::default()
         },
         validation: ValidationConfig {
             every: 0,
@@ -40,7 +43,7 @@ pub fn tiny_config(tilt_input: bool) -> TrainConfig {
 
 /// Trains `config` into a fresh directory under `root` and returns its checkpoint.
 pub fn train(config: TrainConfig, root: &Path) -> PathBuf {
-    let run = root.join(format!("run-tilt{}", config.ppo.tilt_input));
+    let run = root.join(format!("run-tilt{}", config.experimental.tilt_input));
     let mut trainer = Trainer::new(config, &assets(), &run).unwrap();
     trainer.run(&mut |_| Ok(())).unwrap();
     trainer.save().unwrap();

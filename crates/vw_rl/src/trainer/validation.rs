@@ -38,7 +38,7 @@ impl Validation {
 pub const BEST_DIR: &str = "best";
 
 /// Directory, inside a run directory, of every validated policy when
-/// `validation.keep_each` is set: `validated/iter_<iteration, 4 digits>/`.
+/// `experimental.keep_each` is set: `validated/iter_<iteration, 4 digits>/`.
 pub const VALIDATED_DIR: &str = "validated";
 
 /// Where the policy validated after `iteration` iterations is kept (`keep_each`).
@@ -52,7 +52,7 @@ pub fn validated_dir(run_dir: &std::path::Path, iteration: usize) -> std::path::
 impl Trainer {
     /// Runs the deterministic policy on the validation tasks of every stage (the paper's
     /// reward) and, if it beats every earlier validation, exports it to `<run>/best/`;
-    /// with `validation.keep_each`, every validated policy also to `validated_dir`.
+    /// with `experimental.keep_each`, every validated policy also to `validated_dir`.
     pub fn validate(&mut self) -> Result<Validation> {
         let v = &self.config.validation;
         let stages: Vec<usize> = (1..=self.config.env.curriculum.len()).collect();
@@ -73,7 +73,7 @@ impl Trainer {
             self.features.clone(),
             net.clone(),
             self.config.ppo.norm_obs.then(|| self.state.obs_rms.clone()),
-            &self.config.ppo.policy(),
+            &self.config.policy(),
             Some(self.config.warm_start.samples),
         );
         // The row is internal (only its numbers are kept); a run that is neither learner
@@ -113,7 +113,7 @@ impl Trainer {
             self.state.best_iteration = Some(validation.iteration);
             targets.push(self.run_dir.join(BEST_DIR));
         }
-        if v.keep_each {
+        if self.config.experimental.keep_each {
             targets.push(validated_dir(&self.run_dir, validation.iteration));
         }
         if !targets.is_empty() {
