@@ -8,6 +8,7 @@
 //! - [`curriculum`]: the paper's eq. 1 stage blending.
 //! - [`CropSampler`]: the vehicle-centred, heading-aligned local elevation crop.
 //! - [`TerrainPreset`]: terrains as named data files.
+//! - [`HELD_OUT_SCANS`]: the testbed scans kept out of training.
 //!
 //! Conventions: metres and radians; the map is centred on the origin; grid row 0 is the
 //! minimum y (an image's *bottom* row).
@@ -27,6 +28,7 @@ pub mod preset;
 pub mod scan;
 pub mod scan_clean;
 mod stats;
+mod testbed;
 
 pub use assets::{ASSET_DIR_ENV, asset_dir};
 pub use cleaned::CleanScan;
@@ -43,3 +45,4 @@ pub use preset::{ScanSet, TerrainPreset, TerrainSource};
 pub use scan::{PixelRect, Scan, ScanConfig};
 pub use scan_clean::{CleanConfig, Exclusion};
 pub use stats::HeightmapStats;
+pub use testbed::{HELD_OUT_SCANS, is_held_out, scan_number, testbed_scans, training_scans};
