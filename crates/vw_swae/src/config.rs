@@ -1,12 +1,13 @@
 //! Every hyper-parameter of SWAE pretraining, in one TOML-serialisable struct.
 //!
-//! The defaults are the bundled encoder's (`assets/swae/config.toml`); they train in a few
-//! minutes on a 2-core CPU. Units are in the field docs.
+//! The defaults are the bundled encoder's (`assets/swae/config.toml`) but for
+//! `dataset.held_out_scans`, which leaves the held-out scans out of any retrain; they train
+//! in a few minutes on a 2-core CPU. Units are in the field docs.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use vw_terrain::{CropConfig, OffMap};
+use vw_terrain::{CropConfig, HELD_OUT_SCANS, OffMap};
 
 use crate::error::{Result, SwaeError};
 
@@ -52,6 +53,10 @@ pub struct DatasetConfig {
     /// Fraction of crops taken from the real scans when they are included, in [0, 1].
     /// Default 0.2; the rest is spread evenly over the stages.
     pub scan_fraction: f32,
+    /// Testbed scans (by number, `scan_NN.bmp`) left out of the crops, so that results on
+    /// them stay results on unseen rock. Default `vw_terrain::HELD_OUT_SCANS` (10, 11, 12);
+    /// the bundled encoder predates it and says `[]` (it saw all 13 scans).
+    pub held_out_scans: Vec<u32>,
     /// Poses are drawn at least this far inside the map edge (m). Default 0.1.
     pub edge_margin: f32,
     /// Crop geometry (cells, spacing, off-map value); must match the environment's.
@@ -66,6 +71,7 @@ impl Default for DatasetConfig {
             stages: vec![1, 2, 3, 4],
             include_scans: true,
             scan_fraction: 0.2,
+            held_out_scans: HELD_OUT_SCANS.to_vec(),
             edge_margin: 0.1,
             crop: CropConfig::default(),
         }
@@ -237,6 +243,14 @@ impl DatasetConfig {
                 "dataset.scan_fraction",
                 f,
                 "must be 1 when no stages are listed",
+            ));
+        }
+        let bundled = vw_terrain::testbed_scans()?;
+        if let Some(&n) = self.held_out_scans.iter().find(|n| !bundled.contains(n)) {
+            return Err(SwaeError::invalid(
+                "dataset.held_out_scans",
+                n,
+                "not a bundled testbed scan (1-12, 19)",
             ));
         }
         finite_nonneg("dataset.edge_margin", f64::from(self.edge_margin))?;

@@ -75,7 +75,7 @@ pub fn fingerprint(sources: &[CropSource]) -> u64 {
 }
 
 /// Builds the terrains a data set config names: the listed curriculum stages and,
-/// if asked, the rock fields of the bundled testbed scans.
+/// if asked, the rock fields of the bundled testbed scans but `held_out_scans`.
 pub fn build_sources(config: &DatasetConfig, assets: &Path) -> Result<(Vec<CropSource>, usize)> {
     let mut sources = Vec::new();
     for &stage in &config.stages {
@@ -88,7 +88,13 @@ pub fn build_sources(config: &DatasetConfig, assets: &Path) -> Result<(Vec<CropS
     let n_stages = sources.len();
     if config.include_scans {
         let set = ScanSet::testbed()?;
-        for path in set.paths(assets) {
+        let numbers = set.numbers()?;
+        let kept = set
+            .paths(assets)
+            .into_iter()
+            .zip(numbers)
+            .filter(|(_, n)| !config.held_out_scans.contains(n));
+        for (path, _) in kept {
             let map = Scan::load(&path, &set.config)?.rock_field()?;
             let file = path.file_name().map_or_else(
                 || path.display().to_string(),

@@ -534,9 +534,11 @@ fn the_bundled_encoder_loads_and_encodes() {
     assert_eq!(enc.crop_size(), 64);
     assert_eq!(enc.latent(), SwaeConfig::default().model.latent);
     let (config, manifest) = vw_swae::checkpoint::read_manifest(&dir).unwrap();
+    // The defaults but for the held-out scans, which it was trained before.
+    let mut defaults = SwaeConfig::default();
+    defaults.dataset.held_out_scans.clear();
     assert_eq!(
-        config,
-        SwaeConfig::default(),
+        config, defaults,
         "bundled encoder not trained with the defaults"
     );
     assert!(manifest.training.heldout_rmse_m.is_some());
@@ -570,4 +572,39 @@ fn the_default_network_trains_deterministically_on_full_size_crops() {
     };
     let (a, b) = (run(), run());
     assert!(a == b, "same seed, different weights at full size");
+}
+
+#[test]
+fn default_data_set_leaves_the_held_out_scans_out_and_the_bundled_config_keeps_them() {
+    let assets = vw_terrain::asset_dir();
+    let mut config = SwaeConfig::default().dataset;
+    assert_eq!(config.held_out_scans, vw_terrain::HELD_OUT_SCANS);
+    config.crop.size = 9;
+    config.scan_fraction = 1.0;
+    let (sources, n_stages) = build_sources(&config, &assets).unwrap();
+    let set = CropDataset::sample(&config, &sources, n_stages, 300, 3, 1).unwrap();
+    let used: std::collections::BTreeSet<&str> = set
+        .sources()
+        .iter()
+        .map(|&s| set.source_names()[usize::from(s)].as_str())
+        .collect();
+    assert_eq!(used.len(), 10, "every training scan is cropped: {used:?}");
+    for name in set.source_names() {
+        for n in vw_terrain::HELD_OUT_SCANS {
+            assert!(
+                !name.contains(&format!("scan_{n:02}")),
+                "{name} is held out"
+            );
+        }
+    }
+    // The bundled encoder was trained on every scan, and its config says so.
+    let bundled = SwaeConfig::from_file(assets.join("swae").join(CONFIG_FILE)).unwrap();
+    assert!(bundled.dataset.held_out_scans.is_empty());
+    let (all, _) = build_sources(&bundled.dataset, &assets).unwrap();
+    assert_eq!(all.len(), 4 + 13);
+    vw_swae::FrozenEncoder::load_bundled(&assets).unwrap();
+    // A scan that is not bundled cannot be held out.
+    config.held_out_scans = vec![13];
+    let err = config.validate().unwrap_err().to_string();
+    assert!(err.contains("held_out_scans"), "{err}");
 }
