@@ -11,6 +11,7 @@ use vw_terrain::{
 use crate::error::{EnvError, Result};
 use crate::reward::RewardConfig;
 use crate::task::TaskConfig;
+use crate::variety::VarietyConfig;
 
 /// The environment's versioned id, as registered with Gymnasium.
 pub const ENV_ID: &str = "RockCrawl-v0";
@@ -48,6 +49,11 @@ pub enum TerrainChoice {
         #[serde(default)]
         clean: CleanConfig,
     },
+    /// A new map every episode: a seeded boulder course or patches of a training scan
+    /// (see [`VarietyConfig`]), for training. What needs one fixed map (evaluation,
+    /// training's validation, replay, [`EnvConfig::build_terrain`]) gets the generated
+    /// course, Table I's.
+    Variety(VarietyConfig),
 }
 
 /// Everything that defines an environment. Defaults: stage 1 of the generated course,
@@ -119,6 +125,9 @@ impl EnvConfig {
                 "must be finite and > 0",
             ));
         }
+        if let TerrainChoice::Variety(variety) = &self.terrain {
+            variety.validate()?;
+        }
         self.task.validate()?;
         self.reward.validate()
     }
@@ -154,7 +163,7 @@ impl EnvConfig {
     /// The terrain preset this config selects, weight set to the stage's.
     pub fn terrain_preset(&self) -> Result<TerrainPreset> {
         let mut preset = match &self.terrain {
-            TerrainChoice::Generated => TerrainPreset::stage(4)?,
+            TerrainChoice::Generated | TerrainChoice::Variety(_) => TerrainPreset::stage(4)?,
             TerrainChoice::ScanPatches => TerrainPreset::builtin("scan_patches")?,
             TerrainChoice::RealScan => TerrainPreset::builtin("testbed_scan_19")?,
             TerrainChoice::Preset { name } => TerrainPreset::builtin(name)?,

@@ -8,12 +8,13 @@ use serde::{Deserialize, Serialize};
 use vw_sim::{DriveCommand, SimError, Simulator, VehicleState};
 use vw_terrain::{CropSampler, Heightmap, Pose2};
 
-use crate::config::EnvConfig;
+use crate::config::{EnvConfig, TerrainChoice};
 use crate::error::{EnvError, Result};
 use crate::info::{ResetInfo, StepInfo, Termination};
 use crate::reward::{RewardTerms, StepOutcome};
 use crate::spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace};
 use crate::task::{Task, sample_task, wrap_angle};
+use crate::variety::{MapStream, VarietySources};
 
 /// Options of one `reset` (Gymnasium's `options`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -49,6 +50,8 @@ pub struct RockCrawlEnv {
     sampler: CropSampler,
     rng: ChaCha8Rng,
     episode: Option<Episode>,
+    /// With terrain variety: the maps each reset draws from (`None`: one fixed terrain).
+    maps: Option<MapStream>,
 }
 
 /// The running episode.
@@ -67,10 +70,32 @@ struct Episode {
 }
 
 impl RockCrawlEnv {
-    /// Builds the environment, its terrain made from the bundled data in `assets`.
+    /// Builds the environment, its terrain made from the bundled data in `assets` (with
+    /// terrain variety, its maps on stream 0).
     pub fn new(config: EnvConfig, assets: &Path) -> Result<Self> {
+        if let TerrainChoice::Variety(variety) = &config.terrain {
+            config.validate()?;
+            let weight = config.curriculum.weight(config.stage)?;
+            let maps = MapStream::new(VarietySources::load(variety, assets)?, 0, weight)?;
+            return Self::with_maps(config, maps);
+        }
         let terrain = config.build_terrain(assets)?;
         Self::with_terrain(config, &terrain)
+    }
+
+    /// Builds the environment on terrain variety: every reset draws its map from `maps`.
+    /// Until the first reset the terrain is the map `reset(Some(0))` draws.
+    pub fn with_maps(config: EnvConfig, mut maps: MapStream) -> Result<Self> {
+        let rng = ChaCha8Rng::seed_from_u64(0);
+        let key = maps.draw(&mut rng.clone());
+        let terrain = maps.enter(key)?.ok_or(EnvError::config(
+            "terrain",
+            "variety",
+            "a fresh map stream has no map",
+        ))?;
+        let mut env = Self::with_terrain(config, &terrain)?;
+        env.maps = Some(maps);
+        Ok(env)
     }
 
     /// Builds the environment on a terrain made elsewhere (shared by a vector env).
@@ -84,7 +109,38 @@ impl RockCrawlEnv {
             sampler,
             rng: ChaCha8Rng::seed_from_u64(0),
             episode: None,
+            maps: None,
         })
+    }
+
+    /// The terrain variety's maps, if the env has them.
+    pub fn maps(&self) -> Option<&MapStream> {
+        self.maps.as_ref()
+    }
+
+    /// With terrain variety, the curriculum weight of the maps from the next reset on; an
+    /// error on an env with one fixed terrain (build another env for another weight).
+    pub fn set_terrain_weight(&mut self, weight: f32) -> Result<()> {
+        match &mut self.maps {
+            Some(maps) => maps.set_weight(weight),
+            None => Err(EnvError::config(
+                "terrain",
+                "fixed",
+                "only terrain variety changes its weight in place",
+            )),
+        }
+    }
+
+    /// With terrain variety, draws this episode's map and moves the simulator onto it.
+    fn next_map(&mut self) -> Result<()> {
+        let Some(maps) = &mut self.maps else {
+            return Ok(());
+        };
+        let key = maps.draw(&mut self.rng);
+        if let Some(terrain) = maps.enter(key)? {
+            self.sim = Simulator::new(&terrain, self.sim.model().clone(), self.config.sim)?;
+        }
+        Ok(())
     }
 
     /// The configuration.
@@ -117,13 +173,17 @@ impl RockCrawlEnv {
                 .max_speed_forward
                 .max(model.drive.max_speed_reverse);
         // Crop heights are relative to the ground under the vehicle; the off-map value
-        // is an absolute height, so the span covers both.
-        let t = self.terrain();
+        // is an absolute height, so the span covers both. Variety's maps all lie between
+        // the flat floor at 0 and the highest rugged point.
+        let (lo, hi) = match &self.maps {
+            Some(maps) => (0.0, maps.max_height()),
+            None => (self.terrain().min(), self.terrain().max()),
+        };
         let off = match self.config.crop.off_map {
             vw_terrain::OffMap::Height(h) => h,
-            vw_terrain::OffMap::Clamp => t.min(),
+            vw_terrain::OffMap::Clamp => lo,
         };
-        let span = (t.max().max(off) - t.min().min(off)) + 1e-3;
+        let span = (hi.max(off) - lo.min(off)) + 1e-3;
         ObservationSpace {
             heading_error: [-std::f32::consts::PI, std::f32::consts::PI],
             speed: [-vmax, vmax],
@@ -139,8 +199,9 @@ impl RockCrawlEnv {
     }
 
     /// Starts an episode. With `Some(seed)` the env's RNG is reseeded (same seed, same
-    /// task, same rollout); with `None` it continues its stream (the first reset of a
-    /// fresh env without a seed uses seed 0).
+    /// map, same task, same rollout); with `None` it continues its stream (the first
+    /// reset of a fresh env without a seed uses seed 0). With terrain variety the map is
+    /// drawn first, then the task on it.
     pub fn reset(
         &mut self,
         seed: Option<u64>,
@@ -149,6 +210,7 @@ impl RockCrawlEnv {
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
+        self.next_map()?;
         let task = match options.task {
             Some(t) => t,
             None => sample_task(self.sim.terrain(), &self.config.task, &mut self.rng)?,

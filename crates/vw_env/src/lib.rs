@@ -4,6 +4,7 @@
 //!
 //! - [`RockCrawlEnv`]: one vehicle, one terrain, one task at a time.
 //! - [`VecEnv`]: N environments stepped in parallel with an explicit autoreset rule.
+//! - [`VarietyConfig`]: a new terrain per episode (generated courses, training scans).
 //! - [`RewardConfig`]: the paper's reward, each term reported in [`StepInfo`].
 //! - [`check_env`]: the Gymnasium contract, checked.
 //! - [`Policy`]: the interface every driver implements.
@@ -17,6 +18,7 @@ mod policy;
 mod reward;
 mod spaces;
 mod task;
+mod variety;
 mod vector;
 
 pub use checker::{CheckReport, check_env};
@@ -30,4 +32,5 @@ pub use spaces::{ACTION_HIGH, ACTION_LOW, Action, Observation, ObservationSpace}
 pub use task::{
     FootprintFit, Task, TaskConfig, footprint_fit, goal_range, sample_task, wrap_angle,
 };
+pub use variety::{MAX_POOL, MapKey, MapStream, VarietyConfig, VarietySources, mix_seed};
 pub use vector::{EnvStep, VecEnv, VecStep, check_actions, step_and_autoreset};

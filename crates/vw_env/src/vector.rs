@@ -4,11 +4,12 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::config::EnvConfig;
+use crate::config::{EnvConfig, TerrainChoice};
 use crate::env::{ResetOptions, RockCrawlEnv};
 use crate::error::{EnvError, Result};
 use crate::info::StepInfo;
 use crate::spaces::{Action, Observation, ObservationSpace};
+use crate::variety::{MapStream, VarietySources};
 
 /// The result of stepping every environment once.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,10 +105,24 @@ pub struct VecEnv {
 }
 
 impl VecEnv {
-    /// `n` environments on one shared terrain built from `config`.
+    /// `n` environments on one shared terrain built from `config`; with terrain variety,
+    /// environment `i` draws from map stream `i` (its own courses, the scans shared).
     pub fn new(config: &EnvConfig, n: usize, assets: &Path) -> Result<Self> {
         if n == 0 {
             return Err(EnvError::config("num_envs", 0, "must be > 0"));
+        }
+        if let TerrainChoice::Variety(variety) = &config.terrain {
+            config.validate()?;
+            let sources = VarietySources::load(variety, assets)?;
+            let weight = config.curriculum.weight(config.stage)?;
+            let envs = (0..n as u64)
+                .into_par_iter()
+                .map(|i| {
+                    let maps = MapStream::new(sources.clone(), i, weight)?;
+                    RockCrawlEnv::with_maps(config.clone(), maps)
+                })
+                .collect::<Result<_>>()?;
+            return Ok(Self { envs });
         }
         let terrain = config.build_terrain(assets)?;
         let envs = (0..n)
@@ -138,6 +153,12 @@ impl VecEnv {
     /// The environments (read-only).
     pub fn envs(&self) -> &[RockCrawlEnv] {
         &self.envs
+    }
+
+    /// The environments, e.g. to set their terrain weights
+    /// ([`RockCrawlEnv::set_terrain_weight`]).
+    pub fn envs_mut(&mut self) -> &mut [RockCrawlEnv] {
+        &mut self.envs
     }
 
     /// Observation bounds (the same for every environment).
