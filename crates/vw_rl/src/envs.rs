@@ -1,22 +1,19 @@
 //! The training environments: one vector env whose members may drive on different
-//! curriculum levels, each level's terrain blended once and cached.
+//! curriculum levels, each level's terrain blended once and cached; with terrain variety,
+//! member `i` draws its maps from stream `i`, blended at its level's weight.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use vw_env::{EnvConfig, Observation, RockCrawlEnv, VecEnv};
+use vw_env::{
+    EnvConfig, MapStream, Observation, RockCrawlEnv, TerrainChoice, VarietySources, VecEnv,
+};
 use vw_terrain::{Heightmap, interpolate};
 
 use crate::curriculum::weight_key;
 use crate::error::Result;
 
-/// A 64-bit mix (splitmix64's finaliser) for deriving reset seeds.
-pub fn mix_seed(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+pub use vw_env::mix_seed;
 
 /// The blended terrain of each weight, built on first use.
 #[derive(Debug)]
@@ -40,7 +37,8 @@ impl TerrainCache {
 #[derive(Debug)]
 pub struct TrainingEnvs {
     base: EnvConfig,
-    cache: TerrainCache,
+    /// The blended maps of one fixed terrain; `None` with terrain variety.
+    cache: Option<TerrainCache>,
     weights: Vec<f32>,
     vec: VecEnv,
 }
@@ -55,14 +53,25 @@ fn build(base: &EnvConfig, cache: &mut TerrainCache, weights: &[f32]) -> Result<
 
 impl TrainingEnvs {
     /// Environments at `weights` (one per environment) blended from `base`'s rugged
-    /// terrain (paper eq. 1: `w * rugged`).
+    /// terrain (paper eq. 1: `w * rugged`), or from their own map streams with variety.
     pub fn new(base: &EnvConfig, assets: &Path, weights: &[f32]) -> Result<Self> {
         base.validate()?;
-        let mut cache = TerrainCache {
-            rugged: base.terrain_preset()?.build_rugged(assets)?,
-            maps: BTreeMap::new(),
+        let (cache, vec) = if let TerrainChoice::Variety(variety) = &base.terrain {
+            let sources = VarietySources::load(variety, assets)?;
+            let mut envs = Vec::with_capacity(weights.len());
+            for (i, &w) in weights.iter().enumerate() {
+                let maps = MapStream::new(sources.clone(), i as u64, w)?;
+                envs.push(RockCrawlEnv::with_maps(base.clone(), maps)?);
+            }
+            (None, VecEnv::from_envs(envs)?)
+        } else {
+            let mut cache = TerrainCache {
+                rugged: base.terrain_preset()?.build_rugged(assets)?,
+                maps: BTreeMap::new(),
+            };
+            let vec = build(base, &mut cache, weights)?;
+            (Some(cache), vec)
         };
-        let vec = build(base, &mut cache, weights)?;
         Ok(Self {
             base: base.clone(),
             cache,
@@ -71,9 +80,17 @@ impl TrainingEnvs {
         })
     }
 
-    /// Rebuilds the environments at new weights (call `reset` afterwards).
+    /// Moves the environments to new weights (call `reset` afterwards): rebuilt on the
+    /// cached blends, or, with variety, their map streams set to the new weights.
     pub fn set_weights(&mut self, weights: &[f32]) -> Result<()> {
-        self.vec = build(&self.base, &mut self.cache, weights)?;
+        match &mut self.cache {
+            Some(cache) => self.vec = build(&self.base, cache, weights)?,
+            None => {
+                for (env, &w) in self.vec.envs_mut().iter_mut().zip(weights) {
+                    env.set_terrain_weight(w)?;
+                }
+            }
+        }
         self.weights = weights.to_vec();
         Ok(())
     }
@@ -81,6 +98,11 @@ impl TrainingEnvs {
     /// The terrain weight of each environment.
     pub fn weights(&self) -> &[f32] {
         &self.weights
+    }
+
+    /// The vector env (read-only: e.g. each member's terrain).
+    pub fn vec(&self) -> &VecEnv {
+        &self.vec
     }
 
     /// The vector env.

@@ -332,6 +332,11 @@ impl Trainer {
         self.features.encoder()
     }
 
+    /// The training environments (read-only: their weights and terrains).
+    pub fn envs(&self) -> &TrainingEnvs {
+        &self.envs
+    }
+
     /// The state (log, curriculum, statistics).
     pub fn state(&self) -> &TrainerState {
         &self.state

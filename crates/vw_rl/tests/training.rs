@@ -112,6 +112,35 @@ fn smoke_run_writes_a_loadable_checkpoint_and_a_policy_that_drives() {
     assert!(a[0].iter().all(|v| (-1.0..=1.0).contains(v)));
 }
 
+/// Terrain variety through the curriculum: the episodes drive on more than one map, and
+/// the maps follow the curriculum's weights.
+#[test]
+fn variety_trains_through_the_curriculum_on_many_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = tiny_rl(5);
+    config.env.terrain = vw_env::TerrainChoice::Variety(vw_env::VarietyConfig {
+        scans: vec![19, 3],
+        pool: 4,
+        ..vw_env::VarietyConfig::default()
+    });
+    // Half-second episodes: several end in every rollout.
+    config.env.episode_seconds = 0.5;
+    let mut trainer = Trainer::new(config, &assets(), dir.path()).unwrap();
+    trainer.run(&mut no_hook()).unwrap();
+    let state = trainer.state();
+    assert_eq!(state.iteration, 3);
+    assert!(state.episodes >= 10, "{} episodes", state.episodes);
+    assert!(state.curriculum.changes() > 0, "the curriculum never moved");
+    let envs = trainer.envs();
+    let mut switches = 0;
+    for (env, &w) in envs.vec().envs().iter().zip(envs.weights()) {
+        let maps = env.maps().expect("a variety env has map streams");
+        assert_eq!(maps.weight(), w);
+        switches += maps.switches();
+    }
+    assert!(switches >= 2, "{switches} map changes over the run");
+}
+
 /// The paper's learner end to end: it trains, writes a checkpoint, loads as `rl` (and
 /// only as `rl`) and drives, with the network alone between observation and action.
 #[test]
