@@ -1,13 +1,14 @@
 //! `vw bench env`: environment control steps per second (physics, control, crop, reward),
 //! a simulator profile (`--profile`, default `fast`) beside the reference model
-//! (`sim.profile = "reference"`, the default) in the same run.
+//! (`sim.profile = "reference"`, the default) in the same run; `--variety` times terrain
+//! variety (a map drawn per episode) instead of the fixed generated course.
 
 use std::path::Path;
 
 use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
-use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, VecEnv};
+use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, TerrainChoice, VarietyConfig, VecEnv};
 use vw_planners::OptimisticPlanner;
 use vw_sim::{SimConfig, SimProfile};
 use vw_terrain::Heightmap;
@@ -34,6 +35,10 @@ pub struct EnvBenchArgs {
     /// Simulator profile timed beside the reference model: fast or reference.
     #[arg(long, default_value = "fast")]
     profile: SimProfile,
+    /// Terrain variety with its default settings (`[env.terrain] kind = "variety"`)
+    /// instead of the generated course.
+    #[arg(long)]
+    variety: bool,
 }
 
 /// One simulator configuration's figures.
@@ -49,6 +54,9 @@ struct EnvTiming {
     cpu_s: Option<f64>,
     /// Episodes reset inside the timed runs (untimed), summed over the runs.
     resets: usize,
+    /// Median wall time of one of those resets (ms): map draw, simulator rebuild on a new
+    /// map, task sampling, spawn.
+    reset_ms: f64,
     /// Control steps per wall second summed over the vector env on all cores
     /// (autoresets included: they are part of a vector step).
     steps_per_s_vector: f64,
@@ -62,6 +70,8 @@ struct EnvTiming {
 #[derive(Debug, Serialize)]
 struct EnvBench {
     stage: usize,
+    /// `generated` or `variety`.
+    terrain: &'static str,
     /// The profile timed (`--profile`).
     profile: SimProfile,
     /// `steps_per_s_1env` of that profile.
@@ -82,10 +92,13 @@ struct EnvBench {
 }
 
 pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
-    let config = EnvConfig {
+    let mut config = EnvConfig {
         sim: SimConfig::profile(args.profile),
         ..EnvConfig::stage(args.stage)
     };
+    if args.variety {
+        config.terrain = TerrainChoice::Variety(VarietyConfig::default());
+    }
     let terrain = config.build_terrain(assets)?;
     let reference_config = EnvConfig {
         sim: SimConfig::reference(),
@@ -95,6 +108,7 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
     let reference = time_config(args, &reference_config, &terrain, assets)?;
     let result = EnvBench {
         stage: args.stage,
+        terrain: if args.variety { "variety" } else { "generated" },
         profile: args.profile,
         env_steps_per_s_1env: timing.steps_per_s_1env,
         reference_env_steps_per_s_1env: reference.steps_per_s_1env,
@@ -122,9 +136,13 @@ fn time_config(
 ) -> Result<EnvTiming> {
     let repeats = args.repeats.max(1);
     // One environment, driven by the optimistic planner so the vehicle really moves.
-    let mut env = RockCrawlEnv::with_terrain(config.clone(), terrain)?;
+    let mut env = if args.variety {
+        RockCrawlEnv::new(config.clone(), assets)?
+    } else {
+        RockCrawlEnv::with_terrain(config.clone(), terrain)?
+    };
     let mut policy = OptimisticPlanner::default();
-    let (mut wall, mut cpu, mut resets) = (Vec::new(), Vec::new(), 0);
+    let (mut wall, mut cpu, mut resets) = (Vec::new(), Vec::new(), Vec::new());
     for r in 0..repeats {
         let (mut obs, _) = env.reset(Some(r as u64), ResetOptions::default())?;
         let mut watch = Stopwatch::new();
@@ -133,8 +151,9 @@ fn time_config(
             let s = env.step(policy.act(&obs)?)?;
             obs = if s.terminated || s.truncated {
                 watch.pause();
-                resets += 1;
+                let started = std::time::Instant::now();
                 let first = env.reset(None, ResetOptions::default())?.0;
+                resets.push(started.elapsed().as_secs_f64());
                 watch.resume();
                 first
             } else {
@@ -180,7 +199,12 @@ fn time_config(
         steps_per_s_1env_cpu: cpu_s.map_or(one, |c| args.steps as f64 / c),
         wall_s,
         cpu_s,
-        resets,
+        resets: resets.len(),
+        reset_ms: if resets.is_empty() {
+            f64::NAN
+        } else {
+            1e3 * median(&mut resets)
+        },
         steps_per_s_vector: vector,
         scaling: vector / one,
         memory_per_env_mib,
@@ -189,8 +213,9 @@ fn time_config(
 
 fn print_text(args: &EnvBenchArgs, r: &EnvBench) {
     println!(
-        "RockCrawl-v0 stage {} ({} control steps per run, median of {}; resets untimed):",
+        "RockCrawl-v0 stage {}, {} terrain ({} control steps per run, median of {}; resets untimed):",
         args.stage,
+        r.terrain,
         args.steps,
         args.repeats.max(1)
     );
@@ -198,14 +223,17 @@ fn print_text(args: &EnvBenchArgs, r: &EnvBench) {
     for (name, t) in [(name.as_str(), &r.timing), ("reference", &r.reference)] {
         println!(
             "  {name:<9} 1 env: {:>7.0} env steps/s wall, {:>7.0} per CPU-second; \
-             {} envs on {} threads: {:>7.0} env steps/s (scaling {:.2}x); {:.1} MiB per env",
+             {} envs on {} threads: {:>7.0} env steps/s (scaling {:.2}x); {:.1} MiB per env; \
+             reset {:.1} ms (median of {})",
             t.steps_per_s_1env,
             t.steps_per_s_1env_cpu,
             r.num_envs,
             r.threads,
             t.steps_per_s_vector,
             t.scaling,
-            t.memory_per_env_mib.unwrap_or(f64::NAN)
+            t.memory_per_env_mib.unwrap_or(f64::NAN),
+            t.reset_ms,
+            t.resets
         );
     }
     println!(

@@ -125,6 +125,10 @@ fn variety_trains_through_the_curriculum_on_many_maps() {
     });
     // Half-second episodes: several end in every rollout.
     config.env.episode_seconds = 0.5;
+    // As a run config file has it.
+    let text = config.to_toml().unwrap();
+    assert!(text.contains("[env.terrain]\nkind = \"variety\""), "{text}");
+    assert_eq!(TrainConfig::from_toml(&text, "run config").unwrap(), config);
     let mut trainer = Trainer::new(config, &assets(), dir.path()).unwrap();
     trainer.run(&mut no_hook()).unwrap();
     let state = trainer.state();
