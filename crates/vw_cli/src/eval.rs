@@ -121,11 +121,25 @@ pub fn load_planners(path: Option<&Path>) -> Result<PlannersConfig> {
     Ok(PlannersConfig::from_toml(&text, &p.display().to_string())?)
 }
 
-pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
-    let env = match &args.env_config {
-        Some(p) => EnvConfig::from_file(p)?,
-        None => EnvConfig::default(),
+/// The `--env-config` file's environment (default the paper's), refused if its terrain
+/// changes every episode: a trial needs the one map its start and goal were drawn on.
+pub fn load_env_config(path: Option<&Path>) -> Result<EnvConfig> {
+    let Some(p) = path else {
+        return Ok(EnvConfig::default());
     };
+    let env = EnvConfig::from_file(p)?;
+    if matches!(env.terrain, vw_env::TerrainChoice::Variety(_)) {
+        bail!(
+            "{}: terrain kind `variety` is a training option (a new map every episode); \
+             evaluate on a fixed terrain: another kind, or `--terrain`",
+            p.display()
+        );
+    }
+    Ok(env)
+}
+
+pub fn run(args: &EvalArgs, assets: &Path) -> Result<()> {
+    let env = load_env_config(args.env_config.as_deref())?;
     let config = EvalConfig {
         stages: args.stages.clone(),
         trials: args.trials,

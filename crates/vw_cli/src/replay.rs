@@ -139,10 +139,7 @@ pub fn run(args: &ReplayArgs, assets: &Path) -> Result<()> {
     let approach = factory(args, assets)?;
     let env_cfg = EnvConfig {
         stage: args.stage,
-        ..match &args.env_config {
-            Some(p) => EnvConfig::from_file(p)?,
-            None => EnvConfig::default(),
-        }
+        ..crate::eval::load_env_config(args.env_config.as_deref())?
     };
     let eval = EvalConfig {
         seed: args.seed,

@@ -116,6 +116,11 @@ fn eval_writes_the_table_and_rejects_unknown_approaches() {
     assert!(stderr.contains("start_jitter"), "{stderr}");
     let stderr = rejected(&["--start-jitter", "0.01"]);
     assert!(stderr.contains("POSITION_M,YAW_DEG"), "{stderr}");
+    // A terrain that changes every episode cannot hold a trial's task.
+    let variety = dir.path().join("variety.toml");
+    std::fs::write(&variety, "[terrain]\nkind = \"variety\"\n").unwrap();
+    let stderr = rejected(&["--env-config", variety.to_str().unwrap()]);
+    assert!(stderr.contains("training option"), "{stderr}");
 }
 
 #[test]

@@ -12,6 +12,7 @@ use crate::error::{EnvError, Result};
 use crate::legacy::upgrade_env_table;
 use crate::reward::RewardConfig;
 use crate::task::TaskConfig;
+use crate::variety::VarietyConfig;
 
 /// The environment's versioned id, as registered with Gymnasium.
 pub const ENV_ID: &str = "RockCrawl-v0";
@@ -49,6 +50,11 @@ pub enum TerrainChoice {
         #[serde(default)]
         clean: CleanConfig,
     },
+    /// A new map every episode: a seeded boulder course or patches of a training scan
+    /// (see [`VarietyConfig`]), for training. Training's validation and
+    /// [`EnvConfig::build_terrain`] use the generated course, Table I's, as the one fixed
+    /// map; `vw eval` and `vw replay` refuse it.
+    Variety(VarietyConfig),
 }
 
 /// Everything that defines an environment. Defaults: stage 1 of the generated course,
@@ -120,6 +126,9 @@ impl EnvConfig {
                 "must be finite and > 0",
             ));
         }
+        if let TerrainChoice::Variety(variety) = &self.terrain {
+            variety.validate()?;
+        }
         self.task.validate()?;
         self.reward.validate()
     }
@@ -159,7 +168,7 @@ impl EnvConfig {
     /// The terrain preset this config selects, weight set to the stage's.
     pub fn terrain_preset(&self) -> Result<TerrainPreset> {
         let mut preset = match &self.terrain {
-            TerrainChoice::Generated => TerrainPreset::stage(4)?,
+            TerrainChoice::Generated | TerrainChoice::Variety(_) => TerrainPreset::stage(4)?,
             TerrainChoice::ScanPatches => TerrainPreset::builtin("scan_patches")?,
             TerrainChoice::RealScan => TerrainPreset::builtin("testbed_scan_19")?,
             TerrainChoice::Preset { name } => TerrainPreset::builtin(name)?,
