@@ -78,6 +78,10 @@ fn load(path: &Path) -> Result<&'static str, String> {
         SwaeConfig::from_file(path).map_err(|x| e(&x))?;
         return Ok("swae config");
     }
+    if name == "env.toml" {
+        vw_env::EnvConfig::from_file(path).map_err(|x| e(&x))?;
+        return Ok("env config");
+    }
     if name == "planner.toml" {
         PlannersConfig::from_toml(&text, &path.display().to_string()).map_err(|x| e(&x))?;
         return Ok("planner config");
