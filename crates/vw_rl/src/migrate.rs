@@ -60,14 +60,17 @@ fn take_adaptive(curriculum: &mut toml::Table) -> Result<Option<toml::Table>> {
             adaptive.insert(new.to_string(), v);
         }
     }
-    match mode.as_ref().and_then(toml::Value::as_str) {
-        Some("adaptive") => Ok(Some(adaptive)),
-        Some("threshold") | None => Ok(None),
-        Some(other) => Err(RlError::config(
-            "curriculum.mode",
-            other,
-            "must be threshold or adaptive",
-        )),
+    match mode {
+        None => Ok(None),
+        Some(m) => match m.as_str() {
+            Some("adaptive") => Ok(Some(adaptive)),
+            Some("threshold") => Ok(None),
+            _ => Err(RlError::config(
+                "curriculum.mode",
+                m,
+                "must be threshold or adaptive",
+            )),
+        },
     }
 }
 
@@ -260,11 +263,13 @@ keep_each = true
             e.contains("steer_rate_weight") && e.contains("removed"),
             "{e}"
         );
-        let mode = OLD.replace("mode = \"adaptive\"", "mode = \"sideways\"");
-        let e = TrainConfig::from_toml(&mode, "m.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("curriculum.mode"), "{e}");
+        for bad in ["mode = \"sideways\"", "mode = 5"] {
+            let mode = OLD.replace("mode = \"adaptive\"", bad);
+            let e = TrainConfig::from_toml(&mode, "m.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("curriculum.mode"), "{e}");
+        }
     }
 
     #[test]
