@@ -152,3 +152,33 @@ fn bad_inputs_give_clear_errors() {
         stderr(&out)
     );
 }
+
+/// `vw upgrade` rewrites an old-layout run config once, then finds it current; the
+/// checkpoint of a bundled policy (already current) is left as it is.
+#[test]
+fn upgrade_rewrites_an_old_run_config_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = dir.path().join("old.toml");
+    std::fs::write(
+        &old,
+        "total_steps = 4096\n[ppo]\ntilt_input = true\n[validation]\nkeep_each = true\n",
+    )
+    .unwrap();
+    let path = old.to_str().unwrap();
+    let out = vw(&["upgrade", path]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("rewrote"));
+    let text = std::fs::read_to_string(&old).unwrap();
+    assert!(
+        text.contains("[experimental]") && !text.contains("[ppo]"),
+        "{text}"
+    );
+    let again = vw(&["upgrade", path]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("already in today's layout"));
+    let bad = vw(&["upgrade", dir.path().join("nothing.json").to_str().unwrap()]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("neither"),
+        "{}",
+        stderr(&bad)
+    );
+}

@@ -74,6 +74,26 @@ fn take_adaptive(curriculum: &mut toml::Table) -> Result<Option<toml::Table>> {
     }
 }
 
+/// Removes the tables the move left empty (an empty table means its defaults anyway).
+fn drop_emptied(t: &mut toml::Table) {
+    if let Some(toml::Value::Table(env)) = t.get_mut("env")
+        && env
+            .get("reward")
+            .and_then(toml::Value::as_table)
+            .is_some_and(|r| r.is_empty())
+    {
+        env.remove("reward");
+    }
+    for key in ["env", "ppo", "validation", "curriculum"] {
+        if t.get(key)
+            .and_then(toml::Value::as_table)
+            .is_some_and(|x| x.is_empty())
+        {
+            t.remove(key);
+        }
+    }
+}
+
 /// Rewrites a run config's table in place from any earlier layout to today's.
 pub fn upgrade_run_table(t: &mut toml::Table) -> Result<()> {
     let mut moved: Vec<(&str, toml::Value)> = Vec::new();
@@ -103,6 +123,7 @@ pub fn upgrade_run_table(t: &mut toml::Table) -> Result<()> {
     if moved.is_empty() {
         return Ok(());
     }
+    drop_emptied(t);
     let experimental = sub_table(t, "experimental", "experimental")?;
     for (key, value) in moved {
         put(experimental, key, value, "experimental")?;
