@@ -173,24 +173,28 @@ impl RewardConfig {
     }
 }
 
+/// A level, unfinished step that made `progress` (m) over as much ground, for the tests
+/// of the reward and of its shaping terms.
+#[cfg(test)]
+pub(crate) fn test_outcome(progress: f32) -> StepOutcome {
+    StepOutcome {
+        progress,
+        roll: 0.0,
+        pitch: 0.0,
+        distance: 2.0,
+        travelled: progress.abs(),
+        action_change: [0.0; 2],
+        tilt_rate: [0.0; 2],
+        success: false,
+        failure: false,
+        timed_out: false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::test_outcome as outcome;
     use super::*;
-
-    fn outcome(progress: f32) -> StepOutcome {
-        StepOutcome {
-            progress,
-            roll: 0.0,
-            pitch: 0.0,
-            distance: 2.0,
-            travelled: progress.abs(),
-            action_change: [0.0; 2],
-            tilt_rate: [0.0; 2],
-            success: false,
-            failure: false,
-            timed_out: false,
-        }
-    }
 
     fn paper(o: &StepOutcome) -> RewardTerms {
         RewardConfig::default().terms(&RewardShaping::default(), o)

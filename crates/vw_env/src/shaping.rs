@@ -110,22 +110,7 @@ impl RewardShaping {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reward::{RewardConfig, RewardTerms};
-
-    fn outcome(progress: f32) -> StepOutcome {
-        StepOutcome {
-            progress,
-            roll: 0.0,
-            pitch: 0.0,
-            distance: 2.0,
-            travelled: progress.abs(),
-            action_change: [0.0; 2],
-            tilt_rate: [0.0; 2],
-            success: false,
-            failure: false,
-            timed_out: false,
-        }
-    }
+    use crate::reward::{RewardConfig, RewardTerms, test_outcome as outcome};
 
     fn terms(shaping: RewardShaping, o: &StepOutcome) -> RewardTerms {
         RewardConfig::default().terms(&shaping, o)
