@@ -139,7 +139,7 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
             .norm_obs
             .then(|| NormWeights::from_rms(&ck.obs_rms, ck.config.obs_clip)),
         actor: actor(&ck.model)?,
-        action_scale: ck.config.action_scale,
+        action_map: ck.config.action_map(),
         tilt_input: ck.config.tilt_input,
     };
     if graph.feature_dim() != ck.model.obs_dim() {
@@ -175,7 +175,8 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
                 .into(),
         },
         action: ActionParams {
-            scale: ck.config.action_scale,
+            scale: ck.config.action_map().gain,
+            offset: ck.config.action_map().offset,
             max_speed_forward_m_s: vehicle.drive.max_speed_forward,
             max_speed_reverse_m_s: vehicle.drive.max_speed_reverse,
             max_steering_deg: vehicle.steering.max_angle_deg,

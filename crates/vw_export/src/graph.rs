@@ -29,8 +29,8 @@ pub struct PolicyGraph {
     pub norm: Option<NormWeights>,
     /// The actor's layers, input first.
     pub actor: Vec<DenseWeights>,
-    /// Scale from the clipped actor output to the environment's action.
-    pub action_scale: [f32; 2],
+    /// From the clipped actor output to the environment's action (`gain * a + offset`).
+    pub action_map: vw_policy::ActionMap,
     /// Whether roll and pitch follow the speed in the feature row.
     pub tilt_input: bool,
 }
@@ -78,12 +78,20 @@ impl PolicyGraph {
         let lo = g.weight("action_low", &[], vec![-1.0]);
         let hi = g.weight("action_high", &[], vec![1.0]);
         let clipped = g.node("Clip", &[&mean, &lo, &hi], vec![], None);
-        let scale = g.weight("action_scale", &[2], self.action_scale.to_vec());
-        let action = g.node("Mul", &[&clipped, &scale], vec![], Some(ACTION));
+        let map = &self.action_map;
+        let scale = g.weight("action_scale", &[2], map.gain.to_vec());
+        let action = if map.offset == [0.0; 2] {
+            g.node("Mul", &[&clipped, &scale], vec![], Some(ACTION))
+        } else {
+            // A forward-only speed: [-1, 1] onto [0, scale].
+            let scaled = g.node("Mul", &[&clipped, &scale], vec![], None);
+            let offset = g.weight("action_offset", &[2], map.offset.to_vec());
+            g.node("Add", &[&scaled, &offset], vec![], Some(ACTION))
+        };
         g.output(
             &action,
             &[None, Some(2)],
-            "normalised [speed, steering], each in [-1, 1] times the action scale",
+            "normalised [speed, steering]: the clipped output times action_scale, plus action_offset",
         );
         g.finish(
             "Vertiwheel driving policy: SWAE encoder, observation normaliser, actor mean",

@@ -32,9 +32,15 @@ pub struct CropParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActionParams {
-    /// The actor's output is clipped to `[-1, 1]` and multiplied by this (already inside
-    /// the graph), so `action[i]` lies in `[-scale[i], scale[i]]`.
+    /// The actor's output is clipped to `[-1, 1]`, multiplied by this and `offset` added
+    /// (already inside the graph), so `action[i]` lies in
+    /// `[offset[i] - scale[i], offset[i] + scale[i]]`.
     pub scale: [f32; 2],
+    /// Added after the scale: zero but for a forward-only speed output
+    /// (`ppo.speed_output = "forward"`, speed in `[0, 2 * scale[0]]`). Absent in files
+    /// written before it: zero.
+    #[serde(default)]
+    pub offset: [f32; 2],
     /// Top forward speed (m/s) a normalised speed of +1 commands.
     pub max_speed_forward_m_s: f32,
     /// Top reverse speed (m/s) a normalised speed of -1 commands.

@@ -9,7 +9,8 @@ use vw_env::{Action, Observation, Policy, PolicyError};
 use vw_swae::FrozenEncoder;
 
 use crate::checkpoint::load_policy_checkpoint;
-use crate::config::{ACT_DIM, PolicyConfig, to_env_action};
+use crate::action_map::ActionMap;
+use crate::config::{ACT_DIM, PolicyConfig};
 use crate::error::{AgentError, Result};
 use crate::features::FeatureExtractor;
 use crate::learner::Learner;
@@ -28,7 +29,7 @@ pub fn load_encoder(dir: Option<&Path>, assets: &Path) -> Result<(Arc<FrozenEnco
 }
 
 /// A trained actor ready to drive (deterministic: the Gaussian's mean, clipped to the
-/// action box and scaled by the run's `ppo.action_scale`).
+/// action box and mapped by the run's `ppo.action_scale` and `ppo.speed_output`).
 #[derive(Debug)]
 pub struct Agent {
     features: FeatureExtractor,
@@ -36,6 +37,7 @@ pub struct Agent {
     obs_rms: Option<RunningMeanStd>,
     obs_clip: f32,
     action_scale: [f32; ACT_DIM],
+    action_map: ActionMap,
     prior: ActionPrior,
     teacher_samples: Option<usize>,
     device: Device,
@@ -100,6 +102,7 @@ impl Agent {
             obs_rms,
             obs_clip: config.obs_clip,
             action_scale: config.action_scale,
+            action_map: config.action_map(),
             prior: config.action_prior,
             teacher_samples,
             device: Device::default(),
@@ -162,7 +165,7 @@ impl Agent {
         let mean = to_vec(self.net.actor_mean(t) + prior)?;
         Ok(mean
             .chunks_exact(ACT_DIM)
-            .map(|m| to_env_action([m[0], m[1]], self.action_scale))
+            .map(|m| self.action_map.to_env([m[0], m[1]]))
             .collect())
     }
 }

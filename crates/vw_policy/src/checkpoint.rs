@@ -33,8 +33,9 @@ pub const OPTIM_FILE: &str = "optim.bpk";
 /// Format tag of the manifest.
 pub const FORMAT: &str = "vertiwheel-ppo";
 /// Manifest version this build writes. Version 1 (before `ppo.prior_input`) is read
-/// too, with `prior_input` false: its networks never saw the prior's action.
-pub const VERSION: u32 = 2;
+/// too, with `prior_input` false: its networks never saw the prior's action. Versions 1
+/// and 2 (before `ppo.speed_output`) read as `symmetric`, the layout they were trained with.
+pub const VERSION: u32 = 3;
 
 /// Size and checksum of one binary file.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -280,6 +281,9 @@ pub fn load_policy_checkpoint(dir: &Path, device: &Device) -> Result<PolicyCheck
         .map_err(|e| AgentError::bad_checkpoint(&config_path, e))?;
     if m.version == 1 {
         config.prior_input = false;
+    }
+    if m.version < 3 {
+        config.speed_output = crate::SpeedOutput::Symmetric;
     }
     config
         .validate()

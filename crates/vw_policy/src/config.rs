@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::action_map::{ActionMap, SpeedOutput};
 use crate::error::{AgentError, Result};
 use crate::prior::ActionPrior;
 
@@ -13,14 +14,6 @@ pub const ACT_DIM: usize = 2;
 const MAX_LAYERS: usize = 16;
 /// Widest hidden layer a policy may have.
 const MAX_WIDTH: usize = 4096;
-
-/// The environment action for a policy output: clipped to the `[-1, 1]` box, then scaled.
-pub fn to_env_action(a: [f32; ACT_DIM], scale: [f32; ACT_DIM]) -> vw_env::Action {
-    [
-        a[0].clamp(-1.0, 1.0) * scale[0],
-        a[1].clamp(-1.0, 1.0) * scale[1],
-    ]
-}
 
 /// What a trained policy is, as its run's `[ppo]` table (and `experimental.tilt_input`)
 /// records it (`vw_rl::PpoConfig` holds the same fields with their defaults and reasons;
@@ -35,6 +28,10 @@ pub struct PolicyConfig {
     pub init_log_std: f32,
     /// Scale from the actor's `[-1, 1]` outputs to the environment's `[speed, steering]`.
     pub action_scale: [f32; ACT_DIM],
+    /// How the speed output maps onto the speed command (absent in checkpoints written
+    /// before the field: `symmetric`, the layout they were trained with).
+    #[serde(default)]
+    pub speed_output: SpeedOutput,
     /// Fixed controller the actor's output is added to.
     pub action_prior: ActionPrior,
     /// The network also sees the prior's action mean (ignored without a prior).
@@ -56,8 +53,20 @@ impl PolicyConfig {
         self.prior_input && self.action_prior != ActionPrior::None
     }
 
+    /// From actor outputs to environment actions.
+    pub fn action_map(&self) -> ActionMap {
+        ActionMap::new(self.action_scale, self.speed_output)
+    }
+
     /// Checks every field's range (field names as in the run's TOML, `ppo.` first).
     pub fn validate(&self) -> Result<()> {
+        if self.speed_output != SpeedOutput::Symmetric && self.action_prior != ActionPrior::None {
+            return Err(AgentError::config(
+                "ppo.speed_output",
+                self.speed_output.name(),
+                "must be symmetric with an action prior (the prior's action is added in policy units)",
+            ));
+        }
         if !(self.obs_clip.is_finite() && self.obs_clip > 0.0) {
             return Err(AgentError::config(
                 "ppo.obs_clip",
@@ -106,6 +115,7 @@ mod tests {
             hidden,
             init_log_std: -1.0,
             action_scale: [0.4, 1.0],
+            speed_output: SpeedOutput::Symmetric,
             action_prior: ActionPrior::None,
             prior_input: false,
             tilt_input: false,
@@ -121,5 +131,15 @@ mod tests {
             let err = config(bad.clone()).validate().unwrap_err().to_string();
             assert!(err.contains("ppo.hidden"), "{bad:?}: {err}");
         }
+    }
+
+    #[test]
+    fn a_forward_speed_output_is_refused_over_a_prior() {
+        let mut c = config(vec![64]);
+        c.speed_output = SpeedOutput::Forward;
+        assert!(c.validate().is_ok());
+        c.action_prior = ActionPrior::OptimisticRecovery;
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("ppo.speed_output"), "{err}");
     }
 }

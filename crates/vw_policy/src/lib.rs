@@ -12,6 +12,7 @@
 //! ([`checkpoint`]); [`config`] is the slice of the run's config that defines a policy;
 //! [`learner`] names what a policy is (`rl` or `rl_residual`).
 
+pub mod action_map;
 pub mod agent;
 pub mod checkpoint;
 pub mod config;
@@ -25,7 +26,8 @@ pub mod tensors;
 
 pub use agent::{Agent, LearnedPolicy, load_encoder};
 pub use checkpoint::{PolicyCheckpoint, load_policy_checkpoint};
-pub use config::{ACT_DIM, PolicyConfig, to_env_action};
+pub use action_map::{ActionMap, SpeedOutput};
+pub use config::{ACT_DIM, PolicyConfig};
 pub use error::{AgentError, Result};
 pub use features::FeatureExtractor;
 pub use learner::Learner;

@@ -180,6 +180,10 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
     if manifest.version == 1 {
         config.ppo.prior_input = false;
     }
+    if manifest.version < 3 {
+        // Written before `ppo.speed_output`: trained with today's `symmetric`.
+        config.ppo.speed_output = vw_policy::SpeedOutput::Symmetric;
+    }
     Ok((config, manifest))
 }
 

@@ -10,7 +10,7 @@ use vw_env::EnvConfig;
 use crate::error::{Result, RlError};
 use crate::experimental::ExperimentalConfig;
 use crate::migrate::upgrade_run_table;
-use vw_policy::{ActionPrior, Learner, PolicyConfig};
+use vw_policy::{ActionPrior, Learner, PolicyConfig, SpeedOutput};
 
 /// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
 /// and the product cannot overflow.
@@ -84,6 +84,10 @@ pub struct PpoConfig {
     /// race across the easy stages and then has to unlearn it on the rough ones, which a
     /// minutes-long budget does not allow.
     pub action_scale: [f32; 2],
+    /// How the speed output maps onto the speed command ([`SpeedOutput`]): `symmetric`
+    /// (`a * scale`, centred on standstill) or `forward` (`(a + 1) / 2 * scale`, never
+    /// reverse). Default `symmetric`. `forward` needs no action prior.
+    pub speed_output: SpeedOutput,
     /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default `none`:
     /// the paper's actor, the network alone maps the observation to the action (the `rl`
     /// learner). `optimistic_recovery` is residual policy learning over the optimistic
@@ -131,6 +135,7 @@ impl Default for PpoConfig {
             min_log_std: -2.3,
             noise_correlation: 0.9,
             action_scale: [0.4, 1.0],
+            speed_output: SpeedOutput::Symmetric,
             action_prior: ActionPrior::None,
             prior_input: false,
             norm_obs: true,
@@ -149,6 +154,7 @@ impl PpoConfig {
             hidden: self.hidden.clone(),
             init_log_std: self.init_log_std,
             action_scale: self.action_scale,
+            speed_output: self.speed_output,
             action_prior: self.action_prior,
             prior_input: self.prior_input,
             tilt_input,

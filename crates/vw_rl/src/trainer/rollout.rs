@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use vw_env::Action;
 use vw_policy::tensors::{tensor2, to_vec};
-use vw_policy::{ACT_DIM, ActorCritic, to_env_action};
+use vw_policy::{ACT_DIM, ActorCritic};
 
 use super::Trainer;
 use super::action_stats::ActionStats;
@@ -183,6 +183,7 @@ impl Trainer {
         ro: &mut Rollout,
     ) -> Vec<Action> {
         let p = &self.config.ppo;
+        let map = p.policy(false).action_map();
         let mut actions: Vec<Action> = Vec::with_capacity(p.num_envs);
         for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
             let mut a = [0.0f32; ACT_DIM];
@@ -199,7 +200,7 @@ impl Trainer {
             // The unclipped sample is what the log-probability refers to.
             ro.actions.extend_from_slice(&a);
             ro.log_probs.push(lp);
-            actions.push(to_env_action(a, p.action_scale));
+            actions.push(map.to_env(a));
         }
         actions
     }

@@ -1,0 +1,125 @@
+//! From the actor's outputs to the environment's normalised `[speed, steering]`: each
+//! output clipped to `[-1, 1]`, then an affine map per dimension (`gain * a + offset`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ACT_DIM;
+
+/// How the actor's speed output maps onto the vehicle's speed command.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedOutput {
+    /// `speed = a * scale`: `[-scale, scale]`, centred on standstill, reverse included.
+    /// The layout of every policy trained before this field existed (the default when a
+    /// checkpoint's config lacks it).
+    #[default]
+    Symmetric,
+    /// `speed = (a + 1) / 2 * scale`: `[0, scale]`, forward only, an output of 0 is half
+    /// the range. A Gaussian mean torn between "drive on" and "back up" then no longer
+    /// averages into standstill (the original's code ships a forward-only variant).
+    Forward,
+}
+
+impl SpeedOutput {
+    /// Both layouts, for help texts and tests.
+    pub const ALL: [SpeedOutput; 2] = [SpeedOutput::Symmetric, SpeedOutput::Forward];
+
+    /// The name used in configs.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpeedOutput::Symmetric => "symmetric",
+            SpeedOutput::Forward => "forward",
+        }
+    }
+}
+
+/// The per-dimension affine map after the clip: `env = gain * clip(a, -1, 1) + offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionMap {
+    /// Multiplier per action dimension.
+    pub gain: [f32; ACT_DIM],
+    /// Added after the multiplication (zero but for a forward-only speed).
+    pub offset: [f32; ACT_DIM],
+}
+
+impl ActionMap {
+    /// The map of a run's `ppo.action_scale` and `ppo.speed_output`.
+    pub fn new(scale: [f32; ACT_DIM], speed: SpeedOutput) -> Self {
+        match speed {
+            SpeedOutput::Symmetric => Self {
+                gain: scale,
+                offset: [0.0; ACT_DIM],
+            },
+            SpeedOutput::Forward => Self {
+                gain: [0.5 * scale[0], scale[1]],
+                offset: [0.5 * scale[0], 0.0],
+            },
+        }
+    }
+
+    /// The environment action for an actor output.
+    pub fn to_env(&self, a: [f32; ACT_DIM]) -> vw_env::Action {
+        [
+            a[0].clamp(-1.0, 1.0) * self.gain[0] + self.offset[0],
+            a[1].clamp(-1.0, 1.0) * self.gain[1] + self.offset[1],
+        ]
+    }
+
+    /// The actor output that maps to environment action `env` (no clip: a value outside
+    /// the box maps outside `[-1, 1]`). Used to express a planner's action in policy units.
+    pub fn to_policy(&self, env: [f32; ACT_DIM]) -> [f32; ACT_DIM] {
+        [
+            (env[0] - self.offset[0]) / self.gain[0],
+            (env[1] - self.offset[1]) / self.gain[1],
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn symmetric_is_the_clipped_scale() {
+        let m = ActionMap::new([0.4, 1.0], SpeedOutput::Symmetric);
+        assert_eq!(m.to_env([0.5, -0.25]), [0.2, -0.25]);
+        assert_eq!(m.to_env([-3.0, 7.0]), [-0.4, 1.0]);
+        assert_eq!(m.to_env([0.0, 0.0]), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn forward_never_reverses_and_centres_on_half_the_range() {
+        let m = ActionMap::new([0.6, 1.0], SpeedOutput::Forward);
+        // Hand-computed: (a + 1) / 2 * 0.6.
+        assert_eq!(m.to_env([-1.0, 0.0])[0], 0.0);
+        assert!((m.to_env([0.0, 0.0])[0] - 0.3).abs() < 1e-7);
+        assert!((m.to_env([1.0, 0.0])[0] - 0.6).abs() < 1e-7);
+        assert_eq!(m.to_env([-5.0, 0.0])[0], 0.0, "clipped before the map");
+        assert_eq!(m.to_env([0.3, -0.5])[1], -0.5, "steering keeps its scale");
+    }
+
+    #[test]
+    fn to_policy_inverts_to_env_inside_the_box() {
+        for speed in SpeedOutput::ALL {
+            let m = ActionMap::new([0.6, 0.8], speed);
+            for a in [[-1.0, -1.0], [-0.3, 0.2], [0.0, 0.0], [0.9, 1.0]] {
+                let back = m.to_policy(m.to_env(a));
+                assert!((back[0] - a[0]).abs() < 1e-6 && (back[1] - a[1]).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[derive(Debug, Deserialize)]
+    struct Named {
+        s: SpeedOutput,
+    }
+
+    #[test]
+    fn config_names_round_trip() {
+        for speed in SpeedOutput::ALL {
+            let w: Named = toml::from_str(&format!("s = \"{}\"", speed.name())).unwrap();
+            assert_eq!(w.s, speed);
+        }
+        assert!(toml::from_str::<Named>("s = \"reverse\"").is_err());
+    }
+}
