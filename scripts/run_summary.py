@@ -37,16 +37,32 @@ def load_state(run: Path) -> dict:
 
 def learning_curve(run: Path, steps_per_iteration: int) -> str:
     state = load_state(run)
-    lines = [f"Validation of `{run}` (goals of the validation tasks per stage):", "",
-             "| iteration | env steps | stage 1 | stage 2 | stage 3 | stage 4 | total |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [f"Validation of `{run}` (goals of the validation tasks per stage; training "
+             "success: goals of the last 100 or more training episodes, whole iterations "
+             "back from the validation):", "",
+             "| iteration | env steps | stage 1 | stage 2 | stage 3 | stage 4 | total "
+             "| training success |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for v in state["validations"]:
         s = v["successes"]
         steps = v["iteration"] * steps_per_iteration
+        train = training_success(state["log"], v["iteration"])
         lines.append(f"| {v['iteration']} | {steps} | " + " | ".join(map(str, s))
-                     + f" | {sum(s)} |")
+                     + f" | {sum(s)} | {train} |")
     lines.append(f"\nbest iteration: {state.get('best_iteration')}")
     return "\n".join(lines)
+
+
+def training_success(log: list, iteration: int, episodes: int = 100) -> str:
+    """Goals over the last `episodes` or more training episodes up to `iteration`, whole
+    iterations back (an iteration's episodes are not ordered within it)."""
+    goals = seen = 0
+    for r in reversed([r for r in log if r["iteration"] <= iteration]):
+        goals += r["goals"]
+        seen += r["episodes"]
+        if seen >= episodes:
+            break
+    return f"{goals / seen:.2f} ({seen})" if seen else "-"
 
 
 def diagnostics(run: Path, segments: int) -> str:

@@ -8,8 +8,8 @@ use burn::tensor::{Device, Tensor, TensorData};
 use vw_env::{Action, Observation, Policy, PolicyError};
 use vw_swae::FrozenEncoder;
 
-use crate::checkpoint::load_policy_checkpoint;
 use crate::action_map::ActionMap;
+use crate::checkpoint::load_policy_checkpoint;
 use crate::config::{ACT_DIM, PolicyConfig};
 use crate::error::{AgentError, Result};
 use crate::features::FeatureExtractor;

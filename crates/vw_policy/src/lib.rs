@@ -24,9 +24,9 @@ pub mod normalizer;
 pub mod prior;
 pub mod tensors;
 
+pub use action_map::{ActionMap, SpeedOutput};
 pub use agent::{Agent, LearnedPolicy, load_encoder};
 pub use checkpoint::{PolicyCheckpoint, load_policy_checkpoint};
-pub use action_map::{ActionMap, SpeedOutput};
 pub use config::{ACT_DIM, PolicyConfig};
 pub use error::{AgentError, Result};
 pub use features::FeatureExtractor;

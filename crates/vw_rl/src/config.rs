@@ -78,15 +78,18 @@ pub struct PpoConfig {
     /// noise: docs/results/notebook/config-history.md).
     pub noise_correlation: f32,
     /// Scale from the policy's `[-1, 1]` outputs to the environment's normalised
-    /// `[speed, steering]`. Default [0.4, 1.0]: the learned agent commands at most 40 % of
-    /// the V4W's top speed (0.84 m/s; the optimistic planner cruises at 30 %). Not in the
-    /// paper, which does not state its speed range; with the full range PPO first learns to
-    /// race across the easy stages and then has to unlearn it on the rough ones, which a
-    /// minutes-long budget does not allow.
+    /// `[speed, steering]` (see `speed_output` for how the speed uses it). Default
+    /// [0.6, 1.0]: with the forward-only speed, at most 60 % of the V4W's top speed
+    /// (1.26 m/s), and an output of 0 is 30 %, the optimistic planner's cruise. Not in the
+    /// paper, which does not state its speed range; with the full range PPO first learns
+    /// to race across the easy stages and then has to unlearn it on the rough ones.
+    /// `rl_residual` keeps [0.4, 1.0] with the symmetric speed.
     pub action_scale: [f32; 2],
-    /// How the speed output maps onto the speed command ([`SpeedOutput`]): `symmetric`
-    /// (`a * scale`, centred on standstill) or `forward` (`(a + 1) / 2 * scale`, never
-    /// reverse). Default `symmetric`. `forward` needs no action prior.
+    /// How the speed output maps onto the speed command ([`SpeedOutput`]). Default
+    /// `forward`: `(a + 1) / 2 * scale`, never reverse. With `symmetric` (`a * scale`,
+    /// centred on standstill, the layout before this field) the deterministic policy
+    /// stalls: a Gaussian mean torn between "drive on" and "back up" sits at zero
+    /// (docs/results/end_to_end.md). `rl_residual` keeps `symmetric`, which its prior needs.
     pub speed_output: SpeedOutput,
     /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default `none`:
     /// the paper's actor, the network alone maps the observation to the action (the `rl`
@@ -134,8 +137,8 @@ impl Default for PpoConfig {
             init_log_std: -1.2,
             min_log_std: -2.3,
             noise_correlation: 0.9,
-            action_scale: [0.4, 1.0],
-            speed_output: SpeedOutput::Symmetric,
+            action_scale: [0.6, 1.0],
+            speed_output: SpeedOutput::Forward,
             action_prior: ActionPrior::None,
             prior_input: false,
             norm_obs: true,
@@ -479,6 +482,10 @@ impl TrainConfig {
     pub fn for_learner(learner: Learner) -> Self {
         let mut config = Self::default();
         if learner == Learner::RlResidual {
+            // The prior's action is added in policy units: the symmetric speed it was
+            // designed with.
+            config.ppo.speed_output = SpeedOutput::Symmetric;
+            config.ppo.action_scale = [0.4, 1.0];
             config.ppo.action_prior = ActionPrior::OptimisticRecovery;
             config.ppo.prior_input = true;
             config.warm_start.samples = 8192;

@@ -55,6 +55,8 @@ fn tiny_rl(seed: u64) -> TrainConfig {
     let rl = TrainConfig::for_learner(Learner::Rl);
     config.ppo.action_prior = rl.ppo.action_prior;
     config.ppo.prior_input = rl.ppo.prior_input;
+    config.ppo.speed_output = rl.ppo.speed_output;
+    config.ppo.action_scale = rl.ppo.action_scale;
     config.warm_start.samples = rl.warm_start.samples;
     config
 }
@@ -494,6 +496,62 @@ fn version_1_checkpoints_load_without_the_prior_input() {
     .unwrap();
     let err = load_checkpoint(&ck_dir, &Default::default()).unwrap_err();
     assert!(err.to_string().contains("version 99"), "{err}");
+}
+
+/// Checkpoints written before `ppo.speed_output` (manifest version 2, no such key) were
+/// trained with the symmetric speed: they load as symmetric although the default is now
+/// forward, as a run and as a policy, and drive with `a * scale`.
+#[test]
+fn version_2_checkpoints_load_with_the_symmetric_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = tiny_rl(4);
+    assert_eq!(config.ppo.speed_output, vw_policy::SpeedOutput::Forward);
+    let t = Trainer::new(config, &assets(), dir.path()).unwrap();
+    t.save().unwrap();
+    let ck_dir = find_checkpoint(dir.path()).unwrap();
+    let mut env = RockCrawlEnv::new(EnvConfig::stage(1), &assets()).unwrap();
+    let (obs, _) = env.reset(Some(4), ResetOptions::default()).unwrap();
+    let act = |dir: &std::path::Path| {
+        let agent = Agent::load(dir, &assets()).unwrap();
+        agent
+            .act_batch(std::slice::from_ref(&obs), &mut agent.prior_bank(1))
+            .unwrap()[0]
+    };
+    let forward = act(&ck_dir);
+
+    let manifest_path = ck_dir.join(MANIFEST_FILE);
+    let manifest = std::fs::read_to_string(&manifest_path).unwrap();
+    let v2 = manifest.replacen(
+        &format!("\"version\": {}", vw_rl::checkpoint::VERSION),
+        "\"version\": 2",
+        1,
+    );
+    assert_ne!(v2, manifest, "the manifest names its version");
+    std::fs::write(&manifest_path, &v2).unwrap();
+    let config_path = ck_dir.join("config.toml");
+    let toml = std::fs::read_to_string(&config_path).unwrap();
+    let old: String = toml
+        .lines()
+        .filter(|l| !l.starts_with("speed_output"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(old, toml);
+    std::fs::write(&config_path, old).unwrap();
+
+    let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
+    assert_eq!(
+        ck.config.ppo.speed_output,
+        vw_policy::SpeedOutput::Symmetric
+    );
+    let symmetric = act(&ck_dir);
+    // The same network output a: forward gives (a + 1) / 2 * 0.6, symmetric a * 0.6.
+    let a = symmetric[0] / 0.6;
+    assert!(a.abs() < 1.0, "the untrained output is inside the box: {a}");
+    assert!(
+        (forward[0] - (a + 1.0) / 2.0 * 0.6).abs() < 1e-5,
+        "{forward:?} {symmetric:?}"
+    );
+    assert_eq!(forward[1], symmetric[1]);
 }
 
 /// Each bundled policy loads under its own name (and not the other's) against the bundled
