@@ -38,9 +38,14 @@ fn a_residual_policy_is_refused_with_the_reason() {
     let root = tempfile::tempdir().unwrap();
     let dir = damaged(root.path(), |d| {
         edit(&d.join("config.toml"), |t| {
+            // A residual policy has the symmetric speed its prior needs.
             t.replace(
                 "action_prior = \"none\"",
                 "action_prior = \"optimistic_recovery\"",
+            )
+            .replace(
+                "speed_output = \"forward\"",
+                "speed_output = \"symmetric\"",
             )
         });
     });
