@@ -91,3 +91,8 @@ def test_the_parameters_describe_the_graph(fixture: Path) -> None:
     assert params["crop"]["size"] == 64
     assert params["crop"]["cell_size_m"] == pytest.approx(0.02)
     assert params["action"]["max_speed_forward_m_s"] > 0
+    # The fixture's policy has today's default forward-only speed on [0, 0.6]: the graph
+    # scales the clipped output by 0.3 and adds 0.3 (docs/OBSERVATION.md, step 5).
+    assert params["action"]["scale"] == pytest.approx([0.3, 1.0])
+    assert params["action"]["offset"] == pytest.approx([0.3, 0.0])
+

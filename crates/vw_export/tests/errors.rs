@@ -43,10 +43,7 @@ fn a_residual_policy_is_refused_with_the_reason() {
                 "action_prior = \"none\"",
                 "action_prior = \"optimistic_recovery\"",
             )
-            .replace(
-                "speed_output = \"forward\"",
-                "speed_output = \"symmetric\"",
-            )
+            .replace("speed_output = \"forward\"", "speed_output = \"symmetric\"")
         });
     });
     let err = export_policy(&dir, &common::assets(), &root.path().join("out")).unwrap_err();

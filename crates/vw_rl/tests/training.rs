@@ -612,12 +612,16 @@ fn learner_labels_pin_the_configs_they_load() {
             (
                 b.ppo.action_prior,
                 b.ppo.feeds_prior(),
-                b.warm_start.samples
+                b.warm_start.samples,
+                b.ppo.speed_output,
+                b.ppo.action_scale
             ),
             (
                 want.ppo.action_prior,
                 want.ppo.feeds_prior(),
-                want.warm_start.samples
+                want.warm_start.samples,
+                want.ppo.speed_output,
+                want.ppo.action_scale
             ),
             "{learner}"
         );
