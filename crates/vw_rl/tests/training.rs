@@ -449,6 +449,30 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
     }
 }
 
+/// Rewrites the checkpoint in `ck_dir` as an older build wrote it: manifest `version`, and
+/// no `key` line in its config. Returns the old manifest text.
+fn downgrade(ck_dir: &std::path::Path, version: u32, key: &str) -> String {
+    let manifest_path = ck_dir.join(MANIFEST_FILE);
+    let manifest = std::fs::read_to_string(&manifest_path).unwrap();
+    let old_manifest = manifest.replacen(
+        &format!("\"version\": {}", vw_rl::checkpoint::VERSION),
+        &format!("\"version\": {version}"),
+        1,
+    );
+    assert_ne!(old_manifest, manifest, "the manifest names its version");
+    std::fs::write(&manifest_path, &old_manifest).unwrap();
+    let config_path = ck_dir.join("config.toml");
+    let toml = std::fs::read_to_string(&config_path).unwrap();
+    let old: String = toml
+        .lines()
+        .filter(|l| !l.starts_with(key))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(old, toml, "the config names {key}");
+    std::fs::write(&config_path, old).unwrap();
+    old_manifest
+}
+
 /// Checkpoints written before `ppo.prior_input` (manifest version 1, no such key in the
 /// config) load with the input off, so the previously bundled policies still drive; an
 /// unknown version is refused by name.
@@ -462,23 +486,7 @@ fn version_1_checkpoints_load_without_the_prior_input() {
     t.save().unwrap();
     let ck_dir = find_checkpoint(dir.path()).unwrap();
     let manifest_path = ck_dir.join(MANIFEST_FILE);
-    let manifest = std::fs::read_to_string(&manifest_path).unwrap();
-    let v1 = manifest.replacen(
-        &format!("\"version\": {}", vw_rl::checkpoint::VERSION),
-        "\"version\": 1",
-        1,
-    );
-    assert_ne!(v1, manifest, "the manifest names its version");
-    std::fs::write(&manifest_path, &v1).unwrap();
-    let config_path = ck_dir.join("config.toml");
-    let toml = std::fs::read_to_string(&config_path).unwrap();
-    let old: String = toml
-        .lines()
-        .filter(|l| !l.starts_with("prior_input"))
-        .map(|l| format!("{l}\n"))
-        .collect();
-    assert_ne!(old, toml);
-    std::fs::write(&config_path, old).unwrap();
+    let v1 = downgrade(&ck_dir, 1, "prior_input");
 
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
     assert!(!ck.config.ppo.prior_input);
@@ -519,24 +527,7 @@ fn version_2_checkpoints_load_with_the_symmetric_speed() {
     };
     let forward = act(&ck_dir);
 
-    let manifest_path = ck_dir.join(MANIFEST_FILE);
-    let manifest = std::fs::read_to_string(&manifest_path).unwrap();
-    let v2 = manifest.replacen(
-        &format!("\"version\": {}", vw_rl::checkpoint::VERSION),
-        "\"version\": 2",
-        1,
-    );
-    assert_ne!(v2, manifest, "the manifest names its version");
-    std::fs::write(&manifest_path, &v2).unwrap();
-    let config_path = ck_dir.join("config.toml");
-    let toml = std::fs::read_to_string(&config_path).unwrap();
-    let old: String = toml
-        .lines()
-        .filter(|l| !l.starts_with("speed_output"))
-        .map(|l| format!("{l}\n"))
-        .collect();
-    assert_ne!(old, toml);
-    std::fs::write(&config_path, old).unwrap();
+    downgrade(&ck_dir, 2, "speed_output");
 
     let ck = load_checkpoint(&ck_dir, &Default::default()).unwrap();
     assert_eq!(
