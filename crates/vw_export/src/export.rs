@@ -132,6 +132,7 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
             env.crop.size, encoder.crop_size
         )));
     }
+    let action_map = ck.config.action_map();
     let graph = PolicyGraph {
         encoder,
         norm: ck
@@ -139,7 +140,7 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
             .norm_obs
             .then(|| NormWeights::from_rms(&ck.obs_rms, ck.config.obs_clip)),
         actor: actor(&ck.model)?,
-        action_map: ck.config.action_map(),
+        action_map,
         tilt_input: ck.config.tilt_input,
     };
     if graph.feature_dim() != ck.model.obs_dim() {
@@ -175,8 +176,8 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
                 .into(),
         },
         action: ActionParams {
-            scale: ck.config.action_map().gain,
-            offset: ck.config.action_map().offset,
+            scale: action_map.gain,
+            offset: action_map.offset,
             max_speed_forward_m_s: vehicle.drive.max_speed_forward,
             max_speed_reverse_m_s: vehicle.drive.max_speed_reverse,
             max_steering_deg: vehicle.steering.max_angle_deg,

@@ -21,9 +21,6 @@ pub enum SpeedOutput {
 }
 
 impl SpeedOutput {
-    /// Both layouts, for help texts and tests.
-    pub const ALL: [SpeedOutput; 2] = [SpeedOutput::Symmetric, SpeedOutput::Forward];
-
     /// The name used in configs.
     pub fn name(self) -> &'static str {
         match self {
@@ -64,20 +61,13 @@ impl ActionMap {
             a[1].clamp(-1.0, 1.0) * self.gain[1] + self.offset[1],
         ]
     }
-
-    /// The actor output that maps to environment action `env` (no clip: a value outside
-    /// the box maps outside `[-1, 1]`). Used to express a planner's action in policy units.
-    pub fn to_policy(&self, env: [f32; ACT_DIM]) -> [f32; ACT_DIM] {
-        [
-            (env[0] - self.offset[0]) / self.gain[0],
-            (env[1] - self.offset[1]) / self.gain[1],
-        ]
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const ALL: [SpeedOutput; 2] = [SpeedOutput::Symmetric, SpeedOutput::Forward];
 
     #[test]
     fn symmetric_is_the_clipped_scale() {
@@ -98,17 +88,6 @@ mod tests {
         assert_eq!(m.to_env([0.3, -0.5])[1], -0.5, "steering keeps its scale");
     }
 
-    #[test]
-    fn to_policy_inverts_to_env_inside_the_box() {
-        for speed in SpeedOutput::ALL {
-            let m = ActionMap::new([0.6, 0.8], speed);
-            for a in [[-1.0, -1.0], [-0.3, 0.2], [0.0, 0.0], [0.9, 1.0]] {
-                let back = m.to_policy(m.to_env(a));
-                assert!((back[0] - a[0]).abs() < 1e-6 && (back[1] - a[1]).abs() < 1e-6);
-            }
-        }
-    }
-
     #[derive(Debug, Deserialize)]
     struct Named {
         s: SpeedOutput,
@@ -116,7 +95,7 @@ mod tests {
 
     #[test]
     fn config_names_round_trip() {
-        for speed in SpeedOutput::ALL {
+        for speed in ALL {
             let w: Named = toml::from_str(&format!("s = \"{}\"", speed.name())).unwrap();
             assert_eq!(w.s, speed);
         }

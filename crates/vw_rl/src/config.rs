@@ -10,7 +10,7 @@ use vw_env::EnvConfig;
 use crate::error::{Result, RlError};
 use crate::experimental::ExperimentalConfig;
 use crate::migrate::upgrade_run_table;
-use vw_policy::{ActionPrior, Learner, PolicyConfig, SpeedOutput};
+use vw_policy::{ActionMap, ActionPrior, Learner, PolicyConfig, SpeedOutput};
 
 /// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
 /// and the product cannot overflow.
@@ -164,6 +164,11 @@ impl PpoConfig {
             norm_obs: self.norm_obs,
             obs_clip: self.obs_clip,
         }
+    }
+
+    /// From actor outputs to environment actions (`action_scale` and `speed_output`).
+    pub fn action_map(&self) -> ActionMap {
+        ActionMap::new(self.action_scale, self.speed_output)
     }
 
     /// Whether the network's input ends with the prior's action (`prior_input` with a prior).

@@ -183,7 +183,7 @@ impl Trainer {
         ro: &mut Rollout,
     ) -> Vec<Action> {
         let p = &self.config.ppo;
-        let map = p.policy(false).action_map();
+        let map = p.action_map();
         let mut actions: Vec<Action> = Vec::with_capacity(p.num_envs);
         for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
             let mut a = [0.0f32; ACT_DIM];
