@@ -18,7 +18,16 @@ pub enum SpeedOutput {
     /// the range. A Gaussian mean torn between "drive on" and "back up" then no longer
     /// averages into standstill (the original's code ships a forward-only variant).
     Forward,
+    /// `speed = CRUISE_SPEED + a * scale`: `[0.3 - scale, 0.3 + scale]`, centred on the
+    /// optimistic planner's cruise (an output of 0 drives on at 0.3); reverse only when
+    /// `scale > 0.3`, and then the torn mean of "drive on" and "back up" still moves
+    /// forward. `scale` must stay at most 0.7 so the top is a speed the vehicle has.
+    Cruise,
 }
+
+/// The normalised speed an output of 0 commands under [`SpeedOutput::Cruise`]: the
+/// optimistic planner's default `cruise_speed`.
+pub const CRUISE_SPEED: f32 = 0.3;
 
 impl SpeedOutput {
     /// The name used in configs.
@@ -26,6 +35,7 @@ impl SpeedOutput {
         match self {
             SpeedOutput::Symmetric => "symmetric",
             SpeedOutput::Forward => "forward",
+            SpeedOutput::Cruise => "cruise",
         }
     }
 }
@@ -51,6 +61,10 @@ impl ActionMap {
                 gain: [0.5 * scale[0], scale[1]],
                 offset: [0.5 * scale[0], 0.0],
             },
+            SpeedOutput::Cruise => Self {
+                gain: scale,
+                offset: [CRUISE_SPEED, 0.0],
+            },
         }
     }
 
@@ -67,7 +81,11 @@ impl ActionMap {
 mod tests {
     use super::*;
 
-    const ALL: [SpeedOutput; 2] = [SpeedOutput::Symmetric, SpeedOutput::Forward];
+    const ALL: [SpeedOutput; 3] = [
+        SpeedOutput::Symmetric,
+        SpeedOutput::Forward,
+        SpeedOutput::Cruise,
+    ];
 
     #[test]
     fn symmetric_is_the_clipped_scale() {
@@ -86,6 +104,28 @@ mod tests {
         assert!((m.to_env([1.0, 0.0])[0] - 0.6).abs() < 1e-7);
         assert_eq!(m.to_env([-5.0, 0.0])[0], 0.0, "clipped before the map");
         assert_eq!(m.to_env([0.3, -0.5])[1], -0.5, "steering keeps its scale");
+    }
+
+    #[test]
+    fn cruise_centres_on_the_planners_cruise_and_reverses_past_it() {
+        let m = ActionMap::new([0.5, 1.0], SpeedOutput::Cruise);
+        // Hand-computed: 0.3 + 0.5 a.
+        assert!((m.to_env([0.0, 0.0])[0] - 0.3).abs() < 1e-7);
+        assert!((m.to_env([-1.0, 0.0])[0] + 0.2).abs() < 1e-7);
+        assert!((m.to_env([1.0, 0.0])[0] - 0.8).abs() < 1e-7);
+        assert!(
+            (m.to_env([-0.5, 0.0])[0] - 0.05).abs() < 1e-7,
+            "the torn mean drives on"
+        );
+        assert_eq!(
+            m.to_env([9.0, 0.0]),
+            m.to_env([1.0, 0.0]),
+            "clipped before the map"
+        );
+        assert_eq!(
+            CRUISE_SPEED,
+            vw_planners::OptimisticConfig::default().cruise_speed
+        );
     }
 
     #[derive(Debug, Deserialize)]

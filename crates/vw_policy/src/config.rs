@@ -92,6 +92,15 @@ impl PolicyConfig {
                 "each must be in (0, 1]",
             ));
         }
+        if self.speed_output == SpeedOutput::Cruise
+            && self.action_scale[0] > 1.0 - crate::action_map::CRUISE_SPEED
+        {
+            return Err(AgentError::config(
+                "ppo.action_scale",
+                format!("{:?}", self.action_scale),
+                "the speed scale must be at most 0.7 with speed_output = \"cruise\" (0.3 + scale is its top speed)",
+            ));
+        }
         if self.hidden.is_empty()
             || self.hidden.len() > MAX_LAYERS
             || self.hidden.iter().any(|&w| w == 0 || w > MAX_WIDTH)
@@ -141,5 +150,19 @@ mod tests {
         c.action_prior = ActionPrior::OptimisticRecovery;
         let err = c.validate().unwrap_err().to_string();
         assert!(err.contains("ppo.speed_output"), "{err}");
+    }
+
+    #[test]
+    fn a_cruise_speed_must_not_pass_the_top_speed() {
+        let mut c = config(vec![64]);
+        c.speed_output = SpeedOutput::Cruise;
+        c.action_scale = [0.7, 1.0];
+        assert!(c.validate().is_ok());
+        c.action_scale = [0.75, 1.0];
+        let err = c.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("ppo.action_scale") && err.contains("0.7"),
+            "{err}"
+        );
     }
 }

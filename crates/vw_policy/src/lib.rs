@@ -24,7 +24,7 @@ pub mod normalizer;
 pub mod prior;
 pub mod tensors;
 
-pub use action_map::{ActionMap, SpeedOutput};
+pub use action_map::{ActionMap, CRUISE_SPEED, SpeedOutput};
 pub use agent::{Agent, LearnedPolicy, load_encoder};
 pub use checkpoint::{PolicyCheckpoint, load_policy_checkpoint};
 pub use config::{ACT_DIM, PolicyConfig};

@@ -89,7 +89,9 @@ pub struct PpoConfig {
     /// `forward`: `(a + 1) / 2 * scale`, never reverse. With `symmetric` (`a * scale`,
     /// centred on standstill, the layout before this field) the deterministic policy
     /// stalls: a Gaussian mean torn between "drive on" and "back up" sits at zero
-    /// (docs/results/end_to_end.md). `rl_residual` keeps `symmetric`, which its prior needs.
+    /// (docs/results/end_to_end.md). `cruise` (`0.3 + a * scale`) centres on the planners'
+    /// cruise and reverses when `scale > 0.3`. `rl_residual` keeps `symmetric`, which its
+    /// prior needs.
     pub speed_output: SpeedOutput,
     /// Fixed controller the actor's output is added to ([`ActionPrior`]). Default `none`:
     /// the paper's actor, the network alone maps the observation to the action (the `rl`
