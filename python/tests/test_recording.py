@@ -142,10 +142,6 @@ num_envs = 2
 num_steps = 16
 num_minibatches = 2
 update_epochs = 2
-[warm_start]
-samples = 32
-epochs = 2
-minibatch = 16
 [validation]
 every = 0
 """

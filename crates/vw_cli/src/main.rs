@@ -81,11 +81,13 @@ fn main() -> ExitCode {
     }
 }
 
-/// `error: <message>` and one `caused by:` line per cause; the backtrace only when asked
-/// for, so that a shell with `RUST_BACKTRACE=1` set does not bury the message.
+/// `error: <message>` and one `caused by:` line per cause the lines above do not already
+/// say; the backtrace only when asked for, so that a shell with `RUST_BACKTRACE=1` set
+/// does not bury the message.
 fn error_report(e: &anyhow::Error, verbose: bool) -> String {
-    let mut text = format!("error: {e}");
-    for cause in e.chain().skip(1) {
+    let lines = distinct_causes(e.chain().map(|c| c.to_string()));
+    let mut text = format!("error: {}", lines.first().map_or("", String::as_str));
+    for cause in lines.iter().skip(1) {
         text.push_str(&format!("\n  caused by: {cause}"));
     }
     if verbose {
@@ -97,6 +99,23 @@ fn error_report(e: &anyhow::Error, verbose: bool) -> String {
         }
     }
     text
+}
+
+/// The messages of an error chain, outermost first, without those whose text the message
+/// printed before them already contains: many errors show their source in their own
+/// message ("terrain: cannot access p.toml: No such file or directory") and also return
+/// it as `source()`, so each cause would otherwise print once per layer.
+fn distinct_causes(chain: impl IntoIterator<Item = String>) -> Vec<String> {
+    let mut kept: Vec<String> = Vec::new();
+    for message in chain {
+        if kept
+            .last()
+            .is_none_or(|last| !last.contains(message.as_str()))
+        {
+            kept.push(message);
+        }
+    }
+    kept
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -113,5 +132,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train::run(&args, &assets),
         Command::Upgrade(args) => train::upgrade(&args),
         Command::Reproduce(args) => reproduce::run(&args, &assets),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::distinct_causes;
+
+    fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn a_cause_already_in_the_message_above_prints_once() {
+        let chain = strings(&[
+            "environment: terrain: cannot access p.toml: No such file or directory (os error 2)",
+            "terrain: cannot access p.toml: No such file or directory (os error 2)",
+            "cannot access p.toml: No such file or directory (os error 2)",
+            "No such file or directory (os error 2)",
+        ]);
+        assert_eq!(distinct_causes(chain.clone()), chain[..1]);
+    }
+
+    #[test]
+    fn causes_that_add_something_are_all_kept() {
+        let chain = strings(&["cannot train", "cannot read config.toml", "expected `=`"]);
+        assert_eq!(distinct_causes(chain.clone()), chain);
+        // Kept after a new line too: only the line just above is compared.
+        let mixed = strings(&["load failed: disk", "checkpoint", "disk"]);
+        assert_eq!(distinct_causes(mixed.clone()), mixed);
     }
 }

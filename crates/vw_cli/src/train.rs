@@ -66,6 +66,12 @@ pub fn config_from(args: &TrainArgs) -> Result<TrainConfig> {
         }
     }
     config.validate()?;
+    // `vw train` trains a named learner, `rl` or `rl_residual`: a config that is neither
+    // (a warm start cloned from a planner without a prior) is refused, not trained as `rl`.
+    config.learner().with_context(|| match &args.config {
+        Some(p) => format!("{} is not a learner `vw train` trains", p.display()),
+        None => "the config is not a learner `vw train` trains".to_string(),
+    })?;
     Ok(config)
 }
 

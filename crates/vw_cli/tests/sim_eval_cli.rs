@@ -202,6 +202,41 @@ fn errors_print_the_message_and_causes_and_a_backtrace_only_when_asked() {
     }
 }
 
+/// A missing preset file is named once, with its OS error once, however many layers
+/// (environment, terrain, file access) carry it.
+#[test]
+fn an_error_says_each_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no_such_preset.toml");
+    let config = dir.path().join("env.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[terrain]\nkind = \"preset_file\"\npath = \"{}\"\n",
+            missing.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let run = vw(&[
+        "eval",
+        "--env-config",
+        config.to_str().unwrap(),
+        "--trials",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert_eq!(text.matches("no_such_preset.toml").count(), 1, "{text}");
+    assert_eq!(
+        text.matches("No such file or directory").count(),
+        1,
+        "{text}"
+    );
+}
+
 #[test]
 fn eval_terrain_reads_a_scan_path_relative_to_the_working_directory() {
     let dir = tempfile::tempdir().unwrap();

@@ -144,6 +144,26 @@ fn bad_inputs_give_clear_errors() {
         stderr(&out)
     );
 
+    // A planner-cloned warm start without a prior is neither learner: refused, and
+    // nothing is written.
+    let taught = dir.path().join("taught.toml");
+    std::fs::write(&taught, "[warm_start]\nsamples = 32\n").unwrap();
+    let taught_out = dir.path().join("taught_run");
+    let out = vw(&[
+        "train",
+        "--config",
+        taught.to_str().unwrap(),
+        "--out",
+        taught_out.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let text = stderr(&out);
+    assert!(
+        text.contains("taught.toml is not a learner") && text.contains("cloning the optimistic"),
+        "{text}"
+    );
+    assert!(!taught_out.exists(), "a refused config starts no run");
+
     let out = vw(&["train", "--curriculum", "sideways", "--out", "unused"]);
     assert!(!out.status.success());
     assert!(

@@ -16,8 +16,8 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// A tiny `vw train` config: 2 envs x 16 steps an iteration (32 samples), a 32-sample warm
-/// start, no validation; `total_steps` in all, a checkpoint every `checkpoint_every`
+/// A tiny `vw train` config of the `rl` learner (no prior, no warm start): 2 envs x 16
+/// steps an iteration (32 samples), no validation; `total_steps` in all, a checkpoint every `checkpoint_every`
 /// iterations.
 pub fn tiny_train_config(total_steps: usize, checkpoint_every: usize) -> String {
     format!(
@@ -28,10 +28,6 @@ pub fn tiny_train_config(total_steps: usize, checkpoint_every: usize) -> String 
          num_steps = 16\n\
          num_minibatches = 2\n\
          update_epochs = 2\n\
-         [warm_start]\n\
-         samples = 32\n\
-         epochs = 2\n\
-         minibatch = 16\n\
          [validation]\n\
          every = 0\n"
     )
