@@ -31,7 +31,7 @@ def fixture(tmp_path_factory: pytest.TempPathFactory) -> Path:
         return default
     out = tmp_path_factory.mktemp("onnx-parity")
     subprocess.run(
-        ["cargo", "test", "-p", "vw_export", "--test", "parity", "--", "tract_reproduces"],
+        ["cargo", "test", "--workspace", "--test", "parity"],
         cwd=REPO,
         env={**os.environ, "VW_ONNX_PARITY_DIR": str(out)},
         check=True,
@@ -47,12 +47,15 @@ def load(fixture: Path) -> tuple[dict, np.ndarray, np.ndarray]:
     return meta, obs, actions
 
 
-def feeds(obs: np.ndarray, s: int) -> dict[str, np.ndarray]:
-    return {
-        "crop": obs[:, : s * s].reshape(-1, s, s).copy(),
-        "heading_error": obs[:, s * s : s * s + 1].copy(),
-        "speed": obs[:, s * s + 1 : s * s + 2].copy(),
-    }
+def feeds(obs: np.ndarray, s: int, inputs: list[str]) -> dict[str, np.ndarray]:
+    """The graph's inputs by name; after the crop each observation row holds heading
+    error, speed, roll and pitch, and a graph takes the first ones its inputs name."""
+    columns = ["heading_error", "speed", "roll", "pitch"]
+    out = {"crop": obs[:, : s * s].reshape(-1, s, s).copy()}
+    for name in inputs[1:]:
+        k = s * s + columns.index(name)
+        out[name] = obs[:, k : k + 1].copy()
+    return out
 
 
 def test_the_graph_passes_the_onnx_checker(fixture: Path) -> None:
@@ -71,16 +74,34 @@ def test_onnx_runtime_reproduces_the_rust_actions(fixture: Path) -> None:
     session = ort.InferenceSession(
         str(fixture / "policy.onnx"), opts, providers=["CPUExecutionProvider"]
     )
-    got = session.run(["action"], feeds(obs, s))[0]
+    got = session.run(["action"], feeds(obs, s, meta["inputs"]))[0]
     assert got.shape == (200, 2)
     worst = float(np.abs(got - want).max())
     assert worst <= meta["tolerance"], worst
     # One observation at a time, as the robot runs it.
     for i in range(0, 200, 20):
-        one = session.run(["action"], feeds(obs[i : i + 1], s))[0]
+        one = session.run(["action"], feeds(obs[i : i + 1], s, meta["inputs"]))[0]
         assert float(np.abs(one - want[i : i + 1]).max()) <= meta["tolerance"]
     # The actions vary, so agreeing on them is not trivial.
     assert float(np.ptp(want[:, 1])) > 10 * meta["tolerance"]
+
+
+def test_onnx_runtime_runs_the_roll_and_pitch_inputs(fixture: Path) -> None:
+    tilt = fixture / "tilt"
+    meta, obs, want = load(tilt)
+    assert meta["inputs"] == ["crop", "heading_error", "speed", "roll", "pitch"]
+    model = onnx.load(str(tilt / "policy.onnx"))
+    onnx.checker.check_model(model, full_check=True)
+    assert [i.name for i in model.graph.input] == meta["inputs"]
+    session = ort.InferenceSession(str(tilt / "policy.onnx"), providers=["CPUExecutionProvider"])
+    got = session.run(["action"], feeds(obs, meta["crop_size"], meta["inputs"]))[0]
+    assert float(np.abs(got - want).max()) <= meta["tolerance"]
+    # Roll and pitch are read: other values give other actions.
+    moved = feeds(obs, meta["crop_size"], meta["inputs"])
+    moved["roll"] = moved["roll"] + 0.5
+    moved["pitch"] = moved["pitch"] - 0.5
+    other = session.run(["action"], moved)[0]
+    assert float(np.abs(other - got).max()) > 10 * meta["tolerance"]
 
 
 def test_the_parameters_describe_the_graph(fixture: Path) -> None:

@@ -1,5 +1,5 @@
 //! `export_policy`: a trained end-to-end policy directory -> `policy.onnx` + `policy.toml`,
-//! checked against the Rust policy before it is reported written.
+//! checked against the Rust policy before anything is written.
 
 use std::f32::consts::PI;
 use std::path::{Path, PathBuf};
@@ -196,8 +196,19 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
 }
 
 /// Exports `dir` (an end-to-end policy; its encoder from `assets` unless its config names
-/// one) into `out`, then checks the written graph with tract against the Rust policy.
+/// one) into `out`: the graph is checked with tract against the Rust policy first, and
+/// only a graph that passes is written, each file atomically (a failed check leaves
+/// `out` as it was).
 pub fn export_policy(dir: &Path, assets: &Path, out: &Path) -> Result<Exported> {
+    export_checked(dir, assets, out, &compare)
+}
+
+/// How [`export_checked`] checks a graph: the largest action difference, or an error.
+pub type Check = dyn Fn(&Agent, &OnnxPolicy, &[Observation]) -> Result<f32>;
+
+/// [`export_policy`] with the check `check` in place of [`compare`] (tests use it to see
+/// what a failed check leaves behind).
+pub fn export_checked(dir: &Path, assets: &Path, out: &Path, check: &Check) -> Result<Exported> {
     let (graph, params) = build(dir, assets)?;
     let metadata = [
         ("vertiwheel.format", FORMAT.to_string()),
@@ -212,15 +223,15 @@ pub fn export_policy(dir: &Path, assets: &Path, out: &Path) -> Result<Exported> 
         ("vertiwheel.inputs", params.inputs.join(",")),
     ];
     let bytes = graph.to_onnx(&metadata).encode_to_vec();
+    let agent = Agent::load(dir, assets)?;
+    let runtime = OnnxPolicy::from_bytes(&bytes, params.crop.size, graph.tilt_input)?;
+    let probes = probe_observations(params.crop.size, CHECK_SAMPLES);
+    let check_error = check(&agent, &runtime, &probes)?;
     std::fs::create_dir_all(out).map_err(|e| ExportError::io("creating", out, e))?;
-    let onnx = out.join(ONNX_FILE);
-    write_atomic(&onnx, &bytes)?;
     let params_path = out.join(PARAMS_FILE);
     params.write(&params_path)?;
-    let agent = Agent::load(dir, assets)?;
-    let runtime = OnnxPolicy::load(&onnx, params.crop.size, graph.tilt_input)?;
-    let probes = probe_observations(params.crop.size, CHECK_SAMPLES);
-    let check_error = compare(&agent, &runtime, &probes)?;
+    let onnx = out.join(ONNX_FILE);
+    write_atomic(&onnx, &bytes)?;
     Ok(Exported {
         onnx,
         params: params_path,

@@ -22,7 +22,9 @@ pub mod runtime;
 pub mod weights;
 
 pub use error::{ExportError, Result};
-pub use export::{Exported, ONNX_FILE, PARAMS_FILE, TOLERANCE, export_policy};
+pub use export::{
+    Check, Exported, ONNX_FILE, PARAMS_FILE, TOLERANCE, export_checked, export_policy,
+};
 pub use graph::PolicyGraph;
 pub use params::DeployParams;
 pub use runtime::OnnxPolicy;

@@ -5,8 +5,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 use tract_onnx::prelude::{
-    Framework, InferenceModelExt, IntoRunnable, IntoTValue, Tensor, TractError, TypedRunnableModel,
-    tvec,
+    Framework, InferenceModel, InferenceModelExt, IntoRunnable, IntoTValue, Tensor, TractError,
+    TypedRunnableModel, tvec,
 };
 use vw_env::{Action, Observation};
 
@@ -31,12 +31,29 @@ impl OnnxPolicy {
         let model = tract_onnx::onnx()
             .model_for_path(path)
             .map_err(|e| runtime(&format!("reading {}", path.display()), &e))?;
+        Self::from_model(model, &path.display().to_string(), crop_size, tilt_input)
+    }
+
+    /// [`load`](Self::load) from the graph's bytes (an export checks its graph before it
+    /// writes it).
+    pub fn from_bytes(bytes: &[u8], crop_size: usize, tilt_input: bool) -> Result<Self> {
+        let model = tract_onnx::onnx()
+            .model_for_read(&mut &bytes[..])
+            .map_err(|e| runtime("reading the exported graph", &e))?;
+        Self::from_model(model, "the exported graph", crop_size, tilt_input)
+    }
+
+    fn from_model(
+        model: InferenceModel,
+        name: &str,
+        crop_size: usize,
+        tilt_input: bool,
+    ) -> Result<Self> {
         let want = 3 + if tilt_input { 2 } else { 0 };
         let inputs = model.inputs.len();
         if inputs != want {
             return Err(ExportError::Runtime(format!(
-                "{} has {inputs} inputs, a policy {} tilt takes {want}",
-                path.display(),
+                "{name} has {inputs} inputs, a policy {} tilt takes {want}",
                 if tilt_input { "with" } else { "without" }
             )));
         }

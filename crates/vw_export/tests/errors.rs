@@ -1,6 +1,6 @@
 //! Bad policy directories give clear errors and write nothing: a residual policy, a
 //! truncated or corrupted weights file, a missing manifest, a policy trained on another
-//! encoder, a config that does not parse.
+//! encoder, a config that does not parse, a graph that fails its check.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -8,7 +8,7 @@ mod common;
 
 use std::path::Path;
 
-use vw_export::{ExportError, ONNX_FILE, export_policy};
+use vw_export::{ExportError, ONNX_FILE, PARAMS_FILE, export_checked, export_policy};
 
 /// A copy of the fixture policy in `root`, edited by `damage`.
 fn damaged(root: &Path, damage: impl FnOnce(&Path)) -> std::path::PathBuf {
@@ -105,4 +105,42 @@ fn a_config_that_does_not_parse_is_named() {
         edit(&d.join("config.toml"), |t| t.replace("[ppo]", "[ppo"));
     });
     assert!(err.contains("config.toml"), "{err}");
+}
+
+/// A graph that fails the parity check is not written, and what an earlier export left
+/// in the directory stays as it was.
+#[test]
+fn a_failed_check_writes_nothing_and_keeps_the_last_export() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    let assets = common::assets();
+    export_policy(common::policy(), &assets, &out).unwrap();
+    let before = (
+        std::fs::read(out.join(ONNX_FILE)).unwrap(),
+        std::fs::read(out.join(PARAMS_FILE)).unwrap(),
+    );
+    let failing = |_: &_, _: &_, _: &[_]| -> vw_export::Result<f32> {
+        Err(ExportError::Mismatch {
+            worst: 1.0,
+            index: 0,
+            tolerance: vw_export::TOLERANCE,
+        })
+    };
+    let err = export_checked(common::policy(), &assets, &out, &failing).unwrap_err();
+    assert!(matches!(err, ExportError::Mismatch { .. }), "{err}");
+    let after = (
+        std::fs::read(out.join(ONNX_FILE)).unwrap(),
+        std::fs::read(out.join(PARAMS_FILE)).unwrap(),
+    );
+    assert!(before == after, "the last export was changed");
+    let names: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "no temporary file is left: {names:?}");
+
+    // Into a fresh directory, a failed check creates nothing at all.
+    let fresh = root.path().join("fresh");
+    export_checked(common::policy(), &assets, &fresh, &failing).unwrap_err();
+    assert!(!fresh.exists());
 }

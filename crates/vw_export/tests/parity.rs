@@ -1,7 +1,8 @@
 //! The exported graph, run by tract, reproduces the Rust policy's actions within 1e-4 on
-//! 200 observations from real episodes on all four stages; the same observations, the
-//! graph and the Rust actions are written for the Python ONNX Runtime test
-//! (`python/tests/test_onnx_export.py`).
+//! 200 observations from real episodes on all four stages, for a tiny trained policy, a
+//! tiny one with the roll and pitch inputs, and the bundled `assets/policy`; the
+//! observations, the graphs and the Rust actions of the first two are written for the
+//! Python ONNX Runtime test (`python/tests/test_onnx_export.py`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -32,7 +33,12 @@ fn write_f32(path: &std::path::Path, values: impl Iterator<Item = f32>) {
 }
 
 /// observations.f32: per observation the crop, then heading error, speed, roll, pitch.
-fn write_fixture(dir: &std::path::Path, obs: &[Observation], actions: &[[f32; 2]]) {
+fn write_fixture(
+    dir: &std::path::Path,
+    obs: &[Observation],
+    actions: &[[f32; 2]],
+    inputs: &[String],
+) {
     write_f32(
         &dir.join("observations.f32"),
         obs.iter().flat_map(|o| {
@@ -46,6 +52,7 @@ fn write_fixture(dir: &std::path::Path, obs: &[Observation], actions: &[[f32; 2]
     let meta = serde_json::json!({
         "observations": obs.len(),
         "crop_size": 64,
+        "inputs": inputs,
         "tolerance": TOLERANCE,
     });
     std::fs::write(dir.join("fixture.json"), meta.to_string()).unwrap();
@@ -86,7 +93,7 @@ fn tract_reproduces_the_rust_policy_on_200_recorded_observations() {
         .map(|a| (a[1] - want[0][1]).abs())
         .fold(0.0f32, f32::max);
     assert!(spread > 10.0 * TOLERANCE, "actions barely vary: {spread}");
-    write_fixture(&out, &obs, &want);
+    write_fixture(&out, &obs, &want, &params.inputs);
     println!(
         "tract vs Rust: largest difference {worst:e} over {} observations",
         obs.len()
@@ -109,7 +116,32 @@ fn a_tilt_input_policy_takes_roll_and_pitch_inputs() {
     let runtime = OnnxPolicy::load(&report.onnx, 64, true).unwrap();
     let err = vw_export::export::compare(&agent, &runtime, &obs).unwrap();
     assert!(err <= TOLERANCE);
+    // The same graph for ONNX Runtime (the Python test feeds roll and pitch too).
+    let fixture = fixture_dir().join("tilt");
+    export_policy(&policy, &common::assets(), &fixture).unwrap();
+    let want = agent
+        .act_batch(&obs, &mut agent.prior_bank(obs.len()))
+        .unwrap();
+    write_fixture(&fixture, &obs, &want, &params.inputs);
     // Loaded as a graph without tilt, the input count does not fit: an error.
     let e = OnnxPolicy::load(&report.onnx, 64, false).unwrap_err();
     assert!(e.to_string().contains("5 inputs"), "{e}");
+}
+
+/// The policy users get, `assets/policy`, exports and reproduces itself like the tiny one.
+#[test]
+fn the_bundled_policy_exports_and_tract_reproduces_it() {
+    let bundled = common::assets().join("policy");
+    let out = tempfile::tempdir().unwrap();
+    let report = export_policy(&bundled, &common::assets(), out.path()).unwrap();
+    assert!(report.check_error <= TOLERANCE, "{report:?}");
+    let obs = common::recorded_observations(10, 5);
+    let agent = Agent::load(&bundled, &common::assets()).unwrap();
+    let runtime = OnnxPolicy::load(&report.onnx, 64, false).unwrap();
+    let worst = vw_export::export::compare(&agent, &runtime, &obs).unwrap();
+    assert!(worst <= TOLERANCE, "largest difference {worst}");
+    let params = DeployParams::read(&report.params).unwrap();
+    let map = agent.action_map();
+    assert_eq!(params.action.scale, map.gain);
+    assert_eq!(params.action.offset, map.offset);
 }

@@ -121,6 +121,11 @@ impl Agent {
         self.prior
     }
 
+    /// How its clipped outputs become environment actions (`action_scale`, `speed_output`).
+    pub fn action_map(&self) -> ActionMap {
+        self.action_map
+    }
+
     /// Which learned approach it is (an error for a policy that is neither).
     pub fn learner(&self) -> Result<Learner> {
         Learner::of(self.prior, self.teacher_samples)
