@@ -188,7 +188,12 @@ pub fn run(args: &SoakArgs, assets: &Path) -> Result<()> {
     } else {
         print_summary(&report);
     }
-    verdict(args, &report)
+    verdict(
+        args.max_spread,
+        report.panics,
+        report.panic_messages.first(),
+        report.rss_spread,
+    )
 }
 
 fn new_stage_run(args: &SoakArgs, stage: usize, agent: &Agent, assets: &Path) -> Result<StageRun> {
@@ -354,20 +359,38 @@ fn print_summary(r: &SoakReport) {
     }
 }
 
-fn verdict(args: &SoakArgs, r: &SoakReport) -> Result<()> {
-    if r.panics > 0 {
+/// The soak's checks: no panic, and resident memory after warm-up within `max_spread`.
+fn verdict(max_spread: f64, panics: u64, first_panic: Option<&String>, spread: f64) -> Result<()> {
+    if panics > 0 {
         bail!(
-            "{} panics in the soak (first: {})",
-            r.panics,
-            r.panic_messages[0]
+            "{panics} panics in the soak (first: {})",
+            first_panic.map_or("", String::as_str)
         );
     }
-    if r.rss_spread > args.max_spread {
+    if spread > max_spread {
         bail!(
             "resident memory spread {:.2} % after warm-up exceeds --max-spread {:.2} %",
-            100.0 * r.rss_spread,
-            100.0 * args.max_spread
+            100.0 * spread,
+            100.0 * max_spread
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::verdict;
+
+    #[test]
+    fn a_panic_or_a_memory_spread_past_the_limit_fails_the_soak() {
+        assert!(verdict(0.05, 0, None, 0.05).is_ok());
+        let panic = "index out of bounds".to_string();
+        let err = verdict(0.05, 2, Some(&panic), 0.0).unwrap_err().to_string();
+        assert!(
+            err.contains("2 panics") && err.contains("index out of bounds"),
+            "{err}"
+        );
+        let err = verdict(0.05, 0, None, 0.06).unwrap_err().to_string();
+        assert!(err.contains("6.00 %") && err.contains("5.00 %"), "{err}");
+    }
 }

@@ -168,6 +168,55 @@ fn benchmarks_print_one_json_object_with_the_documented_keys() {
     }
 }
 
+/// A short `vw bench soak` (4 000 steps, every stage, random then learned actions) runs
+/// the long soak's checks and reports them: no panic, memory sampled after each block.
+#[test]
+fn a_short_soak_runs_every_stage_with_both_actions_and_reports_its_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("soak.csv");
+    let report: serde_json::Value = serde_json::from_str(&ok(&vw(&[
+        "bench",
+        "soak",
+        "--json",
+        "--steps",
+        "4000",
+        "--envs",
+        "2",
+        "--sample-every",
+        "250",
+        "--warmup-blocks",
+        "8",
+        // Memory after 8 short blocks is still settling; the limit is the long soak's job.
+        "--max-spread",
+        "1.0",
+        "--out",
+        csv.to_str().unwrap(),
+    ])))
+    .unwrap();
+    assert_eq!(report["env_steps"].as_u64(), Some(4000));
+    assert_eq!(report["panics"].as_u64(), Some(0));
+    let samples = report["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 16);
+    for (k, s) in samples.iter().enumerate() {
+        assert_eq!(s["stage"].as_u64(), Some((k % 4 + 1) as u64));
+        let kind = if (k / 4) % 2 == 1 {
+            "learned"
+        } else {
+            "random"
+        };
+        assert_eq!(s["actions"].as_str(), Some(kind));
+        assert!(s["rss_mib"].as_f64().unwrap() > 0.0);
+    }
+    let ends = &report["ends"];
+    let total: u64 = ["goal", "rolled_over", "off_map", "fault", "timeout"]
+        .iter()
+        .map(|k| ends[k].as_u64().unwrap())
+        .sum();
+    assert!(total > 0, "episodes ended: {ends}");
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert_eq!(rows, 1 + 16, "a header and one row per block");
+}
+
 /// An error prints its message and causes; a shell's `RUST_BACKTRACE=1` adds no stack
 /// trace unless `-v` or `VW_BACKTRACE=1` asks for one.
 #[test]
