@@ -16,6 +16,8 @@ use vw_swae::{
 use vw_viz::palette::{BLUE, GREEN, ORANGE, RED};
 use vw_viz::{ChartOptions, Colormap, Curve, Panel, TileOptions, TilePair, YAxis};
 
+use crate::bench_clock::median;
+
 #[derive(Debug, Subcommand)]
 pub enum SwaeCommand {
     /// Sample the training and held-out crop sets and write them as `.vwcrops` files.
@@ -523,7 +525,7 @@ fn bench(a: &BenchArgs, assets: &Path) -> Result<()> {
                     enc.encode_batch_into(&crops, b, &mut out)
                 })?);
             }
-            let (burn, fast) = (median(burn), median(fast));
+            let (burn, fast) = (median(&mut burn), median(&mut fast));
             println!("| {b} | {burn:.1} | {fast:.1} | {:.1} |", burn / fast);
             // Stage times of the fast kernel, summed over the calls of one slot.
             let mut times = vw_swae::LayerTimes::default();
@@ -549,10 +551,6 @@ fn per_crop(seconds: f64, b: usize, mut f: impl FnMut() -> vw_swae::Result<()>) 
         calls += 1;
     }
     Ok(t.elapsed().as_secs_f64() * 1e6 / (calls as f64 * b as f64))
-}
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// The fast kernel's stage table: `(batch, summed times, crops timed)` per batch size.

@@ -42,17 +42,9 @@ pub struct Exported {
     pub check_samples: usize,
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+/// [`vw_files::write_atomic`], its error as an [`ExportError`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let file = path
-        .file_name()
-        .map_or_else(|| "out".into(), |f| f.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| ExportError::io("writing", &tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        ExportError::io("renaming into", path, e)
-    })
+    vw_files::write_atomic(path, bytes).map_err(|e| ExportError::io(e.action, &e.path, e.source))
 }
 
 /// The `[env]` table of the policy's run config.
@@ -185,7 +177,7 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
         },
         source: SourceParams {
             policy_dir: dir.display().to_string(),
-            model_fnv1a64: format!("{:016x}", vw_swae::fnv1a64(&model_bytes)),
+            model_fnv1a64: format!("{:016x}", vw_files::fnv1a64(&model_bytes)),
             encoder_fnv1a64: ck.encoder_fnv1a64.clone(),
         },
     };

@@ -15,7 +15,7 @@ use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
-use vw_swae::fnv1a64;
+use vw_files::fnv1a64;
 
 use crate::config::{ACT_DIM, PolicyConfig};
 use crate::error::{AgentError, Result};

@@ -14,8 +14,6 @@ use vw_terrain::{Heightmap, interpolate};
 use crate::curriculum::weight_key;
 use crate::error::Result;
 
-pub use vw_env::mix_seed;
-
 /// The blended terrain of each weight, built on first use.
 #[derive(Debug)]
 struct TerrainCache {

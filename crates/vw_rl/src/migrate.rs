@@ -181,8 +181,8 @@ fn upgrade_config_file(path: &Path) -> Result<bool> {
     if TrainConfig::from_toml(&new, &origin)? != TrainConfig::from_toml(&text, &origin)? {
         return Err(parse("the upgraded config would read differently".into()));
     }
-    vw_swae::write_atomic(path, new.as_bytes())
-        .map_err(|e| RlError::bad_checkpoint(path, e.to_string()))?;
+    vw_files::write_atomic(path, new.as_bytes())
+        .map_err(|e| RlError::io(e.action, &e.path, e.source))?;
     Ok(true)
 }
 

@@ -23,11 +23,12 @@ use vw_swae::FrozenEncoder;
 use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
 use crate::config::TrainConfig;
 use crate::curriculum::{CurriculumState, weight_key};
-use crate::envs::{TrainingEnvs, mix_seed};
+use crate::envs::TrainingEnvs;
 use crate::error::{HookError, Result, RlError};
 use crate::normalize::RewardScaler;
 use crate::record::IterationRecord;
 use crate::warm_start::WarmStartSummary;
+use vw_env::mix_seed;
 
 mod action_stats;
 mod bootstrap;

@@ -13,9 +13,9 @@ use vw_policy::tensors::{tensor1, tensor2};
 use vw_policy::{ACT_DIM, ActionPrior, PriorBank};
 
 use crate::config::WarmStartConfig;
-use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
 use crate::trainer::Trainer;
+use vw_env::mix_seed;
 
 /// ChaCha8 stream of the warm start's action noise and minibatch order.
 pub const WARM_START_STREAM: u64 = 42;

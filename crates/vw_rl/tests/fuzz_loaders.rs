@@ -73,14 +73,14 @@ fn checkpoint_seeds(scratch: &Path) -> Vec<Vec<Vec<u8>>> {
 /// checks themselves are fuzzed too.
 fn write_checkpoint(dir: &Path, parts: &[Vec<u8>]) {
     let mut parts = parts.to_vec();
-    let keep_sums = vw_swae::fnv1a64(&parts.concat()).is_multiple_of(8);
+    let keep_sums = vw_files::fnv1a64(&parts.concat()).is_multiple_of(8);
     if !keep_sums && let Ok(mut manifest) = serde_json::from_slice::<Value>(&parts[0]) {
         for (key, part) in [("model", 2), ("optim", 3)] {
             if let (Some(entry), Some(bytes)) = (manifest.get_mut(key), parts.get(part))
                 && let Some(entry) = entry.as_object_mut()
             {
                 entry.insert("bytes".into(), bytes.len().into());
-                let sum = format!("{:016x}", vw_swae::fnv1a64(bytes));
+                let sum = format!("{:016x}", vw_files::fnv1a64(bytes));
                 entry.insert("fnv1a64".into(), sum.into());
             }
         }

@@ -21,7 +21,8 @@ use crate::config::SwaeConfig;
 use crate::error::{Result, SwaeError};
 use crate::eval::LatentNorm;
 use crate::model::Swae;
-use crate::{fnv1a64, write_atomic};
+use crate::write_atomic;
+use vw_files::fnv1a64;
 
 /// Manifest `format` value.
 pub const FORMAT: &str = "vertiwheel-swae";

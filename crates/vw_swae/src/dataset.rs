@@ -29,7 +29,7 @@ use vw_terrain::{CropSampler, Heightmap, Pose2, Scan, ScanSet, TerrainPreset};
 
 use crate::config::DatasetConfig;
 use crate::error::{Result, SwaeError};
-use crate::fnv1a64;
+use vw_files::fnv1a64;
 
 const MAGIC: &[u8; 8] = b"VWCROPS\0";
 const VERSION: u32 = 2;

@@ -42,25 +42,7 @@ pub fn bundled_encoder_dir(assets: &Path) -> PathBuf {
     assets.join("swae")
 }
 
-/// FNV-1a 64-bit hash (file checksums).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let file = path
-        .file_name()
-        .map_or_else(|| "out".into(), |f| f.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| SwaeError::io("writing", &tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        SwaeError::io("renaming into", path, e)
-    })
+/// [`vw_files::write_atomic`], its error as a [`SwaeError`].
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    vw_files::write_atomic(path, bytes).map_err(|e| SwaeError::io(e.action, &e.path, e.source))
 }

@@ -317,7 +317,7 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
         )
         .replace(
             &manifest.weights_fnv1a64,
-            &format!("{:016x}", vw_swae::fnv1a64(&garbage)),
+            &format!("{:016x}", vw_files::fnv1a64(&garbage)),
         );
     std::fs::write(d.path().join(MANIFEST_FILE), m).unwrap();
     assert!(matches!(

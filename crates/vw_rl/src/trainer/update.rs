@@ -13,9 +13,9 @@ use vw_policy::tensors::{scalar, tensor1, tensor2};
 
 use super::rollout::Rollout;
 use super::{SHUFFLE_STREAM, Trainer};
-use crate::envs::mix_seed;
 use crate::error::{Result, RlError};
 use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss};
+use vw_env::mix_seed;
 
 /// Per-minibatch diagnostics summed over one update (`n` minibatches, `samples` rows);
 /// the iteration's record divides them by `n`.
