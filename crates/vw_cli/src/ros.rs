@@ -60,6 +60,10 @@ pub struct DriveArgs {
     /// Write latency statistics (JSON) here on exit.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Decide on the ticks of `vw ros sim --lockstep` (each answered) instead of at
+    /// --rate: the same run gives the same commands whatever the machine's load.
+    #[arg(long)]
+    pub lockstep: bool,
 }
 
 /// Arguments of `vw ros sim`.
@@ -71,9 +75,16 @@ pub struct SimArgs {
     /// `vw eval`'s trial index on that stage (its default seed 2024).
     #[arg(long, default_value_t = 0)]
     pub trial: usize,
-    /// Simulated seconds per wall second (at most).
+    /// Simulated seconds per wall second (at most); unused with --lockstep.
     #[arg(long, default_value_t = 1.0)]
     pub rtf: f64,
+    /// Advance the clock only when `vw ros drive --lockstep` has answered each decision
+    /// instant (as fast as both can go) instead of pacing in wall time.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Decision instants per simulated second with --lockstep (the drive node's rate).
+    #[arg(long, default_value_t = 10.0)]
+    pub decision_rate: f64,
     /// Stop publishing the map after this many seconds of the episode.
     #[arg(long)]
     pub stop_map_after: Option<f64>,

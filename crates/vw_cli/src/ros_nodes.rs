@@ -55,6 +55,7 @@ fn drive(a: &DriveArgs, assets: &Path) -> anyhow::Result<()> {
         rate_hz: a.rate,
         max_wall_s: a.max_wall_s,
         stats: a.stats.clone(),
+        lockstep: a.lockstep,
     };
     let stats = drive_node::run(&node, driver)?;
     println!("{}", stats.to_json());
@@ -72,6 +73,8 @@ fn sim(a: &SimArgs, assets: &Path) -> anyhow::Result<()> {
         real_time_factor: a.rtf,
         stop_map_after_s: a.stop_map_after,
         start_timeout_s: a.start_timeout,
+        lockstep: a.lockstep,
+        decision_hz: a.decision_rate,
         ..SimNodeConfig::default()
     };
     let report = sim_node::run(&config, assets)?;

@@ -2,11 +2,15 @@
 //! (`ROS_IP` / `ROS_HOSTNAME` = 127.0.0.1). Built and run with `--features ros`; needs
 //! `roscore` on the PATH (`apt-get install ros-core`; CI installs it).
 //!
+//! Both nodes run in lockstep (`--lockstep`: the simulator's clock waits for the drive
+//! node's answer at each decision instant), so the results do not depend on the load.
 //! 1. The bundled residual (`assets/policy_residual`, `VW_ROS_TEST_POLICY` picks another
 //!    policy directory) reaches the goal on at least 4 of the first 5 stage-2 trials that
-//!    the same policy solves in the in-process environment (`vw eval`'s tasks and code).
-//! 2. With the map publisher stopped mid-run, the node commands zero within the map age
-//!    limit (plus one decision period) and logs why.
+//!    the same policy solves in the in-process environment (`vw eval`'s tasks and code),
+//!    and a second run of a trial gives the same result to the millimetre.
+//! 2. With the map publisher stopped mid-run, the node commands zero once the map is
+//!    older than its age limit (0.6 s), at the next decision (0.1 s), and logs why.
+//! 3. The real-time mode (a real robot's) still closes the loop.
 
 #![cfg(feature = "ros")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -119,8 +123,8 @@ fn output_of(child: &mut Child) -> String {
     text
 }
 
-/// One episode through ROS: the simulator on `trial`, then the drive node; the sim's
-/// result and the drive node's log.
+/// One episode through ROS: the simulator on `trial`, then the drive node, in lockstep
+/// unless `extra` holds `--real-time`; the sim's result and the drive node's log.
 fn ros_episode(
     master: &Master,
     policy: &Path,
@@ -130,9 +134,13 @@ fn ros_episode(
     let dir = tempfile::tempdir().unwrap();
     let result = dir.path().join("result.json");
     let trial = trial.to_string();
+    let lockstep = !extra.contains(&"--real-time");
     let mut args = vec!["ros", "sim", "--stage", "2", "--trial", &trial];
     args.extend_from_slice(&["--result", result.to_str().unwrap()]);
-    args.extend_from_slice(extra);
+    args.extend(extra.iter().filter(|a| **a != "--real-time"));
+    if lockstep {
+        args.push("--lockstep");
+    }
     let mut sim = master.command(&args).spawn().unwrap();
     // The simulator says when it has set /use_sim_time and advertised its topics.
     let mut lines = BufReader::new(sim.stderr.take().unwrap()).lines();
@@ -145,10 +153,11 @@ fn ros_episode(
         output_of(&mut sim)
     );
     std::thread::spawn(move || lines.for_each(drop));
-    let mut drive = master
-        .command(&["ros", "drive", "--policy", policy.to_str().unwrap()])
-        .spawn()
-        .unwrap();
+    let mut drive_args = vec!["ros", "drive", "--policy", policy.to_str().unwrap()];
+    if lockstep {
+        drive_args.push("--lockstep");
+    }
+    let mut drive = master.command(&drive_args).spawn().unwrap();
     let t = Instant::now();
     let status = loop {
         if let Some(s) = sim.try_wait().unwrap() {
@@ -211,6 +220,7 @@ fn ros_closed_loop_reaches_the_goal_on_stage_2_tasks_the_env_solves() {
     let trials = solved_trials(&policy, 5);
     let master = Master::start(0);
     let mut goals = 0;
+    let mut first = None;
     for &trial in &trials {
         let (r, log) = ros_episode(&master, &policy, trial, &[]);
         println!("trial {trial}: {r}");
@@ -219,11 +229,15 @@ fn ros_closed_loop_reaches_the_goal_on_stage_2_tasks_the_env_solves() {
         } else {
             println!("drive log: {log}");
         }
+        first.get_or_insert(r);
     }
     assert!(
         goals >= 4,
         "{goals} of 5 trials {trials:?} reached the goal through ROS"
     );
+    // Lockstep: the same trial again gives the same episode, command for command.
+    let (again, _) = ros_episode(&master, &policy, trials[0], &[]);
+    assert_eq!(first, Some(again), "trial {} ran differently", trials[0]);
 }
 
 #[test]
@@ -236,11 +250,19 @@ fn ros_a_stopped_map_publisher_stops_the_vehicle_within_the_age_limit() {
     let stopped = r["stopped_s"]
         .as_f64()
         .expect("the node stopped the vehicle");
-    // Default map age limit 0.6 s, plus one 0.1 s decision period and transport.
-    assert!(stopped - last_map <= 0.6 + 0.1 + 0.05, "{r}");
-    assert!(
-        stopped - last_map >= 0.5,
-        "stopped before the map was stale: {r}"
-    );
+    // Default map age limit 0.6 s: the first decision (every 0.1 s) past it stops.
+    let late = stopped - last_map;
+    assert!(late > 0.6 - 1e-6 && late <= 0.7 + 1e-6, "{r}");
     assert!(log.contains("elevation map is"), "{log}");
+}
+
+#[test]
+fn ros_the_real_time_mode_closes_the_loop() {
+    let policy = bundled_policy();
+    let master = Master::start(2);
+    let (r, _) = ros_episode(&master, &policy, 0, &["--real-time"]);
+    println!("{r}");
+    // Paced in wall time the outcome may vary with the load; that it drives does not.
+    assert!(r["commands"].as_u64().unwrap() > 20, "{r}");
+    assert!(r["episode_s"].as_f64().unwrap() > 1.0, "{r}");
 }

@@ -30,6 +30,14 @@ fn md5sums_are_the_real_ones() {
             "9f195f881246fdfa2798d1d3eebca84a",
         ),
         (
+            geometry_msgs::TwistStamped::md5sum(),
+            "98d34b0043a2093cf9d9345ab6eef12e",
+        ),
+        (
+            std_msgs::Header::md5sum(),
+            "2176decaecbce78abc3b96ef049fabed",
+        ),
+        (
             rosgraph_msgs::Clock::md5sum(),
             "a9c97c1d230cfc112e270351a944ee47",
         ),

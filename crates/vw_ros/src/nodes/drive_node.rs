@@ -2,15 +2,17 @@
 //! (grid_map_msgs/GridMap), odometry (nav_msgs/Odometry) and a goal
 //! (geometry_msgs/PoseStamped), all in one frame (`odom`); publishes cmd_vel
 //! (geometry_msgs/Twist, V4W convention) at a fixed rate of ROS time; stops and logs why
-//! whenever an input is missing, stale or unusable, or the goal is reached.
+//! whenever an input is missing, stale or unusable, or the goal is reached. Decides at a
+//! fixed rate of ROS time, or in lockstep with `vw ros sim --lockstep`: once per tick of
+//! the simulator, when the tick's odometry and map have arrived, answering each tick.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use super::convert::{goal, grid_layer, seconds, twist, vehicle};
-use super::msgs::{geometry_msgs, grid_map_msgs, nav_msgs};
-use super::ros_err;
+use super::msgs::{geometry_msgs, grid_map_msgs, nav_msgs, std_msgs};
+use super::{LOCKSTEP_ANSWER, LOCKSTEP_TICK, ros_err};
 use crate::drive::{Decision, Driver, Stamped, StopReason};
 use crate::error::Result;
 use crate::gridmap::GridMapLayer;
@@ -37,6 +39,9 @@ pub struct DriveNodeConfig {
     pub max_wall_s: Option<f64>,
     /// Where to write the latency statistics (JSON) on exit.
     pub stats: Option<PathBuf>,
+    /// Decide on the simulator's lockstep ticks (`vw ros sim --lockstep`) instead of at
+    /// `rate_hz`, and answer each. Default false.
+    pub lockstep: bool,
 }
 
 impl Default for DriveNodeConfig {
@@ -51,6 +56,7 @@ impl Default for DriveNodeConfig {
             rate_hz: 10.0,
             max_wall_s: None,
             stats: None,
+            lockstep: false,
         }
     }
 }
@@ -61,6 +67,10 @@ struct Inputs {
     map: Option<std::result::Result<(Stamped<GridMapLayer>, Instant), String>>,
     odom: Option<std::result::Result<Stamped<VehicleState>, String>>,
     goal: Option<std::result::Result<[f64; 2], String>>,
+    /// Map messages received, usable or not (lockstep waits for the tick's count).
+    maps: u32,
+    /// Stamp (ns) of the last odometry message, usable or not.
+    odom_stamp_ns: Option<i64>,
 }
 
 fn in_frame<T>(r: Result<(T, String)>, frame: &str, what: &str) -> std::result::Result<T, String> {
@@ -128,12 +138,15 @@ fn subscribe(
     );
     let map = rosrust::subscribe(&config.map_topic, 1, move |msg: grid_map_msgs::GridMap| {
         let v = in_frame(grid_layer(&msg, &layer), &f1, "elevation map");
-        m.lock().unwrap_or_else(PoisonError::into_inner).map = Some(v.map(|v| (v, Instant::now())));
+        let mut i = m.lock().unwrap_or_else(PoisonError::into_inner);
+        i.map = Some(v.map(|v| (v, Instant::now())));
+        i.maps += 1;
     })
     .map_err(|e| ros_err("subscribing to the map", e))?;
     let odom = rosrust::subscribe(&config.odom_topic, 1, move |msg: nav_msgs::Odometry| {
-        o.lock().unwrap_or_else(PoisonError::into_inner).odom =
-            Some(in_frame(vehicle(&msg), &f2, "odometry"));
+        let mut i = o.lock().unwrap_or_else(PoisonError::into_inner);
+        i.odom = Some(in_frame(vehicle(&msg), &f2, "odometry"));
+        i.odom_stamp_ns = Some(msg.header.stamp.nanos());
     })
     .map_err(|e| ros_err("subscribing to odometry", e))?;
     let goal = rosrust::subscribe(
@@ -179,6 +192,45 @@ fn state_key(d: &Decision) -> String {
     }
 }
 
+/// What the node has done: latencies, stops, and the last state logged.
+#[derive(Default)]
+struct Record {
+    stats: DriveStats,
+    last_key: String,
+    last_map: Option<Instant>,
+}
+
+impl Record {
+    /// Counts a decision taken at wall time `t0` on the map that arrived at `arrival`,
+    /// and logs it when the kind of decision changed.
+    fn add(&mut self, decision: &Decision, arrival: Option<Instant>, t0: Instant) {
+        match decision {
+            Decision::Drive(_) => {
+                self.stats.decide_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+                if let Some(a) = arrival.filter(|_| arrival != self.last_map) {
+                    self.stats
+                        .map_to_cmd_ms
+                        .push(a.elapsed().as_secs_f64() * 1e3);
+                    self.last_map = arrival;
+                }
+            }
+            Decision::Stop(_) => self.stats.stops += 1,
+        }
+        let key = state_key(decision);
+        if key != self.last_key {
+            match decision {
+                Decision::Drive(c) => {
+                    rosrust::ros_info!("driving (first command {c:?})");
+                }
+                Decision::Stop(r) => {
+                    rosrust::ros_warn!("commanding zero: {r}");
+                }
+            }
+            self.last_key = key;
+        }
+    }
+}
+
 /// Runs the node until ROS shuts down or `max_wall_s` passes; returns its latencies.
 pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
     if !(config.rate_hz.is_finite() && config.rate_hz > 0.0 && config.rate_hz <= 1000.0) {
@@ -194,56 +246,48 @@ pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
     let cmd = rosrust::publish::<geometry_msgs::Twist>(&config.cmd_topic, 1)
         .map_err(|e| ros_err("advertising cmd_vel", e))?;
     rosrust::ros_info!(
-        "vw drive: policy `{}` on {} (layer `{}`), {}, {} -> {} at {} Hz",
+        "vw drive: policy `{}` on {} (layer `{}`), {}, {} -> {} {}",
         driver.policy_name(),
         config.map_topic,
         config.layer,
         config.odom_topic,
         config.goal_topic,
         config.cmd_topic,
-        config.rate_hz
+        if config.lockstep {
+            "in lockstep with the simulator".to_string()
+        } else {
+            format!("at {} Hz", config.rate_hz)
+        }
     );
+    let record = if config.lockstep {
+        run_lockstep(config, &mut driver, &inputs, &cmd)?
+    } else {
+        run_at_rate(config, &mut driver, &inputs, &cmd)?
+    };
+    if let Some(path) = &config.stats {
+        std::fs::write(path, record.stats.to_json())
+            .map_err(|e| ros_err(&format!("writing {}", path.display()), e))?;
+    }
+    Ok(record.stats)
+}
+
+/// Decisions at `rate_hz` of ROS time on the inputs as they are.
+fn run_at_rate(
+    config: &DriveNodeConfig,
+    driver: &mut Driver,
+    inputs: &Mutex<Inputs>,
+    cmd: &rosrust::Publisher<geometry_msgs::Twist>,
+) -> Result<Record> {
     let period_s = 1.0 / config.rate_hz;
     let started = Instant::now();
     let mut next_s = seconds(rosrust::now()) + period_s;
-    let mut stats = DriveStats::default();
-    let mut last_key = String::new();
-    let mut last_map: Option<Instant> = None;
-    while rosrust::is_ok() {
-        if config
-            .max_wall_s
-            .is_some_and(|m| started.elapsed().as_secs_f64() > m)
-        {
-            break;
-        }
+    let mut record = Record::default();
+    while rosrust::is_ok() && !past(started, config.max_wall_s) {
         let t0 = Instant::now();
-        let (decision, arrival) = tick(&mut driver, &inputs, seconds(rosrust::now()));
+        let (decision, arrival) = tick(driver, inputs, seconds(rosrust::now()));
         cmd.send(twist(decision.cmd_vel()))
             .map_err(|e| ros_err("publishing cmd_vel", e))?;
-        match &decision {
-            Decision::Drive(_) => {
-                stats.decide_ms.push(t0.elapsed().as_secs_f64() * 1e3);
-                if arrival.is_some() && arrival != last_map {
-                    if let Some(a) = arrival {
-                        stats.map_to_cmd_ms.push(a.elapsed().as_secs_f64() * 1e3);
-                    }
-                    last_map = arrival;
-                }
-            }
-            Decision::Stop(_) => stats.stops += 1,
-        }
-        let key = state_key(&decision);
-        if key != last_key {
-            match &decision {
-                Decision::Drive(c) => {
-                    rosrust::ros_info!("driving (first command {c:?})");
-                }
-                Decision::Stop(r) => {
-                    rosrust::ros_warn!("commanding zero: {r}");
-                }
-            }
-            last_key = key;
-        }
+        record.add(&decision, arrival, t0);
         sleep_until(next_s, started, config.max_wall_s);
         // A fixed cadence, as the policy was trained at; after a jump of the clock (a
         // restarted simulator) start again from now rather than catch up.
@@ -253,11 +297,58 @@ pub fn run(config: &DriveNodeConfig, mut driver: Driver) -> Result<DriveStats> {
             next_s = now_s + period_s;
         }
     }
-    if let Some(path) = &config.stats {
-        std::fs::write(path, stats.to_json())
-            .map_err(|e| ros_err(&format!("writing {}", path.display()), e))?;
+    Ok(record)
+}
+
+/// One decision per simulator tick, taken once the goal, the tick's odometry and its count
+/// of maps have arrived, at the tick's time; each answered on the lockstep topic.
+fn run_lockstep(
+    config: &DriveNodeConfig,
+    driver: &mut Driver,
+    inputs: &Mutex<Inputs>,
+    cmd: &rosrust::Publisher<geometry_msgs::Twist>,
+) -> Result<Record> {
+    let latest = Arc::new(Mutex::new(None::<(i64, u32)>));
+    let sink = Arc::clone(&latest);
+    let _tick = rosrust::subscribe(LOCKSTEP_TICK, 10, move |h: std_msgs::Header| {
+        *sink.lock().unwrap_or_else(PoisonError::into_inner) = Some((h.stamp.nanos(), h.seq));
+    })
+    .map_err(|e| ros_err("subscribing to the lockstep tick", e))?;
+    let answer = rosrust::publish::<geometry_msgs::TwistStamped>(LOCKSTEP_ANSWER, 10)
+        .map_err(|e| ros_err("advertising the lockstep answers", e))?;
+    let started = Instant::now();
+    let mut record = Record::default();
+    let mut done = None;
+    while rosrust::is_ok() && !past(started, config.max_wall_s) {
+        let pending = *latest.lock().unwrap_or_else(PoisonError::into_inner);
+        let ready = pending.filter(|&(t, maps)| {
+            let i = inputs.lock().unwrap_or_else(PoisonError::into_inner);
+            done != Some(t) && i.goal.is_some() && i.odom_stamp_ns == Some(t) && i.maps >= maps
+        });
+        let Some((t, _)) = ready else {
+            std::thread::sleep(Duration::from_micros(200));
+            continue;
+        };
+        let t0 = Instant::now();
+        let (decision, arrival) = tick(driver, inputs, t as f64 * 1e-9);
+        let c = decision.cmd_vel();
+        cmd.send(twist(c))
+            .map_err(|e| ros_err("publishing cmd_vel", e))?;
+        let mut a = geometry_msgs::TwistStamped::default();
+        a.header.stamp = rosrust::Time::from_nanos(t);
+        a.header.frame_id = config.frame.clone();
+        a.twist = twist(c);
+        answer
+            .send(a)
+            .map_err(|e| ros_err("publishing the lockstep answer", e))?;
+        record.add(&decision, arrival, t0);
+        done = Some(t);
     }
-    Ok(stats)
+    Ok(record)
+}
+
+fn past(started: Instant, max_wall_s: Option<f64>) -> bool {
+    max_wall_s.is_some_and(|m| started.elapsed().as_secs_f64() > m)
 }
 
 /// Sleeps until ROS time `until_s`, waking every 2 ms of wall time to check for shutdown

@@ -7,6 +7,14 @@ pub mod sim_node;
 
 use crate::error::RosError;
 
+/// Lockstep (`--lockstep` on both nodes): the simulator's tick at each decision instant,
+/// a `std_msgs/Header` whose stamp is the instant and whose `seq` counts the maps
+/// published so far (the drive node decides once it holds that odometry and that map).
+pub const LOCKSTEP_TICK: &str = "vw_lockstep/tick";
+/// Lockstep: the drive node's answer to a tick, the command it published on `cmd_vel`
+/// stamped with the tick's instant (`geometry_msgs/TwistStamped`).
+pub const LOCKSTEP_ANSWER: &str = "vw_lockstep/cmd";
+
 /// A rosrust error as a [`RosError`], with what was being done.
 pub(crate) fn ros_err(what: &str, e: impl std::fmt::Display) -> RosError {
     RosError::Ros(format!("{what}: {e}"))

@@ -15,6 +15,7 @@ rosrust::rosmsg_include!(
     std_msgs / Header,
     std_msgs / Float32MultiArray,
     geometry_msgs / Twist,
+    geometry_msgs / TwistStamped,
     geometry_msgs / PoseStamped,
     nav_msgs / Odometry,
     grid_map_msgs / GridMap,
