@@ -36,9 +36,9 @@ pub struct ActionParams {
     /// (already inside the graph), so `action[i]` lies in
     /// `[offset[i] - scale[i], offset[i] + scale[i]]`.
     pub scale: [f32; 2],
-    /// Added after the scale: zero but for a forward-only speed output
-    /// (`ppo.speed_output = "forward"`, speed in `[0, 2 * scale[0]]`). Absent in files
-    /// written before it: zero.
+    /// Added after the scale: zero but for a speed output that is not symmetric
+    /// (`ppo.speed_output = "forward"`, speed in `[0, 2 * scale[0]]`; `"cruise"`, speed
+    /// in `0.3 -+ scale[0]`). Absent in files written before it: zero.
     #[serde(default)]
     pub offset: [f32; 2],
     /// Top forward speed (m/s) a normalised speed of +1 commands.

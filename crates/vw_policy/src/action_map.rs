@@ -45,7 +45,7 @@ impl SpeedOutput {
 pub struct ActionMap {
     /// Multiplier per action dimension.
     pub gain: [f32; ACT_DIM],
-    /// Added after the multiplication (zero but for a forward-only speed).
+    /// Added after the multiplication (zero but for the forward and cruise speeds).
     pub offset: [f32; ACT_DIM],
 }
 
