@@ -17,8 +17,8 @@ pub fn stderr(out: &Output) -> String {
 }
 
 /// A tiny `vw train` config of the `rl` learner (no prior, no warm start): 2 envs x 16
-/// steps an iteration (32 samples), no validation; `total_steps` in all, a checkpoint every `checkpoint_every`
-/// iterations.
+/// steps an iteration (32 samples), no validation; `total_steps` in all, a checkpoint
+/// every `checkpoint_every` iterations.
 pub fn tiny_train_config(total_steps: usize, checkpoint_every: usize) -> String {
     format!(
         "total_steps = {total_steps}\n\
