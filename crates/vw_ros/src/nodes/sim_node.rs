@@ -282,13 +282,7 @@ fn run_real_time(config: &SimNodeConfig, bridge: &mut SimBridge, pubs: &Pubs) ->
     let mut history: Vec<(f64, [f64; 2])> = Vec::new();
     let (mut started, mut step, mut last_map) = (false, 0usize, None);
     let outcome = loop {
-        if !rosrust::is_ok() {
-            return Err(RosError::Ros("shut down before the episode ended".into()));
-        }
-        let now = START_S + step as f64 * dt;
-        pubs.clock
-            .send(rosgraph_msgs::Clock { clock: time(now) })
-            .map_err(|e| ros_err("publishing /clock", e))?;
+        let now = advance_clock(pubs, step, dt)?;
         let received: Vec<[f64; 2]> =
             std::mem::take(&mut *commands.lock().unwrap_or_else(PoisonError::into_inner));
         for c in &received {
@@ -325,6 +319,19 @@ fn run_real_time(config: &SimNodeConfig, bridge: &mut SimBridge, pubs: &Pubs) ->
         history,
         last_map,
     })
+}
+
+/// ROS time (s) of control step `step`, published on `/clock`; an error once ROS has shut
+/// down.
+fn advance_clock(pubs: &Pubs, step: usize, dt: f64) -> Result<f64> {
+    if !rosrust::is_ok() {
+        return Err(RosError::Ros("shut down before the episode ended".into()));
+    }
+    let now = START_S + step as f64 * dt;
+    pubs.clock
+        .send(rosgraph_msgs::Clock { clock: time(now) })
+        .map_err(|e| ros_err("publishing /clock", e))?;
+    Ok(now)
 }
 
 /// The staleness run ends 2 s after the map stops: the stop has happened by then.
@@ -386,13 +393,7 @@ fn run_lockstep(
     let mut history: Vec<(f64, [f64; 2])> = Vec::new();
     let (mut step, mut maps, mut last_map) = (0usize, 0u32, None);
     let outcome = loop {
-        if !rosrust::is_ok() {
-            return Err(RosError::Ros("shut down before the episode ended".into()));
-        }
-        let now = START_S + step as f64 * dt;
-        pubs.clock
-            .send(rosgraph_msgs::Clock { clock: time(now) })
-            .map_err(|e| ros_err("publishing /clock", e))?;
+        let now = advance_clock(pubs, step, dt)?;
         if step % map_every == 0 && map_on(config, bridge) {
             send_map(pubs, bridge, config, now)?;
             (maps, last_map) = (maps + 1, Some(bridge.time()));
