@@ -91,11 +91,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut env = RockCrawlEnv::with_terrain(config, &terrain)?;
         let mut bounds = Bounds::default();
         let mut failures = Vec::new();
+        let jitter = StartJitter::default();
         for i in 0..trials {
             let mut policy = LearnedPolicy::new(Arc::clone(&agent), "rl");
             let mut trace = Trace::default();
             let seed = eval.trial_seed(stage, i);
-            let jitter = StartJitter::default();
             let r = run_observed(&mut env, &mut policy, i, seed, 0, &jitter, Some(&mut trace))?;
             trace.actions.iter().for_each(|&a| bounds.add(a, top));
             if !r.success {

@@ -355,10 +355,7 @@ fn past(started: Instant, max_wall_s: Option<f64>) -> bool {
 /// and the wall limit: under `use_sim_time` ROS time stops when the clock's publisher
 /// does, and the node must still exit (and write its statistics).
 fn sleep_until(until_s: f64, started: Instant, max_wall_s: Option<f64>) {
-    while rosrust::is_ok()
-        && seconds(rosrust::now()) < until_s
-        && !max_wall_s.is_some_and(|m| started.elapsed().as_secs_f64() > m)
-    {
+    while rosrust::is_ok() && seconds(rosrust::now()) < until_s && !past(started, max_wall_s) {
         std::thread::sleep(Duration::from_millis(2));
     }
 }
