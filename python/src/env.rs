@@ -343,3 +343,5 @@ impl Env {
         .map_err(|e| env_err("Rust env check", &e))
     }
 }
+// Python allocates objects 16-byte aligned (see `Policy` in policy.rs).
+const _: () = assert!(std::mem::align_of::<Env>() <= 16);

@@ -17,7 +17,8 @@ use crate::errors::{Kind, err};
 #[pyclass(module = "vertiwheel._core")]
 #[derive(Debug)]
 pub struct Policy {
-    agent: Agent,
+    /// Boxed: `Agent` is 64-byte aligned, more than a Python object's 16 (see below).
+    agent: Box<Agent>,
     /// Behind a lock because the prior's controllers are `Send` but not `Sync`, and a
     /// pyclass must be both; `&mut self` methods never contend for it.
     priors: Mutex<PriorBank>,
@@ -111,7 +112,7 @@ impl Policy {
         let priors = agent.prior_bank(1);
         let crop_size = agent.crop_len().isqrt();
         Ok(Self {
-            agent,
+            agent: Box::new(agent),
             priors: Mutex::new(priors),
             crop_size,
         })
@@ -217,3 +218,7 @@ impl Policy {
         self.agent.dir().display().to_string()
     }
 }
+// Python allocates objects 16-byte aligned; a pyclass holding a more-aligned value inline
+// is written to a misaligned address (undefined behaviour, and a debug build's alignment
+// check aborts). `Agent` is 64-byte aligned (burn's tensors), hence the box.
+const _: () = assert!(std::mem::align_of::<Policy>() <= 16);

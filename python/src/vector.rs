@@ -396,3 +396,5 @@ impl VecEnv {
         }
     }
 }
+// Python allocates objects 16-byte aligned (see `Policy` in policy.rs).
+const _: () = assert!(std::mem::align_of::<VecEnv>() <= 16);
