@@ -194,7 +194,7 @@ pub fn run(args: &PpoBenchArgs, assets: &Path) -> Result<()> {
     // Decision latency on one core: the bundled policy if there is one, else the
     // just-trained network (same architecture, same cost).
     let bundled = Learner::Rl.bundled_dir(assets);
-    let (policy_dir, policy) = if bundled.join(vw_policy::checkpoint::MANIFEST_FILE).is_file() {
+    let (policy_dir, policy) = if bundled.join(vw_policy::policy_dir::MANIFEST_FILE).is_file() {
         (bundled, "bundled".to_string())
     } else {
         (

@@ -91,7 +91,7 @@ pub fn parse_start_jitter(text: &str) -> std::result::Result<vw_eval::StartJitte
 /// none.
 pub fn load_agent(dir: Option<&Path>, assets: &Path, learner: Learner) -> Result<Agent> {
     let dir = dir.map_or_else(|| learner.bundled_dir(assets), Path::to_path_buf);
-    if !dir.join(vw_policy::checkpoint::MANIFEST_FILE).is_file() {
+    if !dir.join(vw_policy::policy_dir::MANIFEST_FILE).is_file() {
         bail!(
             "no trained policy in {} (train one with `vw train` or `vw reproduce`, or pass \
              --policy DIR / --residual-policy DIR)",

@@ -16,6 +16,7 @@ mod sim;
 mod swae;
 mod terrain;
 mod train;
+mod upgrade;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -66,7 +67,7 @@ enum Command {
     Swae(swae::SwaeCommand),
     /// Rewrite run configs and checkpoints of an earlier layout in today's (loading
     /// already reads them; this makes the files say so).
-    Upgrade(train::UpgradeArgs),
+    Upgrade(upgrade::UpgradeArgs),
 }
 
 fn main() -> ExitCode {
@@ -130,7 +131,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Swae(cmd) => swae::run(cmd, &assets),
         Command::Replay(args) => replay::run(&args, &assets),
         Command::Train(args) => train::run(&args, &assets),
-        Command::Upgrade(args) => train::upgrade(&args),
+        Command::Upgrade(args) => upgrade::upgrade(&args),
         Command::Reproduce(args) => reproduce::run(&args, &assets),
     }
 }

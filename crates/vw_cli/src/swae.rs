@@ -6,9 +6,9 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use vw_swae::checkpoint::{CONFIG_FILE, load_checkpoint};
 use vw_swae::dataset::{build_sources, dataset_paths, fingerprint};
 use vw_swae::eval::reconstruct;
+use vw_swae::swae_dir::{CONFIG_FILE, load_checkpoint};
 use vw_swae::{
     CropDataset, Device, EpochRecord, EvalReport, FrozenEncoder, SwaeConfig, TrainingSummary,
     evaluate, generate_datasets, save_checkpoint, train,

@@ -345,25 +345,3 @@ pub fn curves_png(path: &Path, log: &[IterationRecord]) -> Result<()> {
     vw_viz::save_chart_png(path, &panels, &opts)
         .with_context(|| format!("drawing {}", path.display()))
 }
-
-/// `vw upgrade`: run configs and checkpoints rewritten in today's layout.
-#[derive(Debug, Args)]
-pub struct UpgradeArgs {
-    /// Run configs (`.toml`) or checkpoint / exported policy directories.
-    #[arg(required = true)]
-    pub paths: Vec<PathBuf>,
-}
-
-pub fn upgrade(args: &UpgradeArgs) -> Result<()> {
-    for path in &args.paths {
-        let changed = vw_rl::migrate::upgrade_files(path)
-            .with_context(|| format!("upgrading {}", path.display()))?;
-        if changed.is_empty() {
-            println!("{}: already in today's layout", path.display());
-        }
-        for file in changed {
-            println!("rewrote {}", file.display());
-        }
-    }
-    Ok(())
-}

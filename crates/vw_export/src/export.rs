@@ -57,7 +57,7 @@ struct RunEnv {
 /// The environment settings (crop, vehicle, control period) of the policy in `dir`: its
 /// run config's `[env]` table, the defaults where it has none.
 pub fn policy_env(dir: &Path) -> Result<EnvConfig> {
-    let path = dir.join(vw_policy::checkpoint::CONFIG_FILE);
+    let path = dir.join(vw_policy::policy_dir::CONFIG_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| ExportError::io("reading", &path, e))?;
     // The run config also holds the trainer's tables; only `[env]` is read here.
     let table: toml::Table = toml::from_str(&text).map_err(|e| ExportError::BadParams {
@@ -143,7 +143,7 @@ pub fn build(dir: &Path, assets: &Path) -> Result<(PolicyGraph, DeployParams)> {
         )));
     }
     let vehicle = env.vehicle()?;
-    let model_file = dir.join(vw_policy::checkpoint::MODEL_FILE);
+    let model_file = dir.join(vw_policy::policy_dir::MODEL_FILE);
     let model_bytes =
         std::fs::read(&model_file).map_err(|e| ExportError::io("reading", &model_file, e))?;
     let params = DeployParams {

@@ -9,13 +9,13 @@ use vw_env::{Action, Observation, Policy, PolicyError};
 use vw_swae::FrozenEncoder;
 
 use crate::action_map::ActionMap;
-use crate::checkpoint::load_policy_checkpoint;
 use crate::config::{ACT_DIM, PolicyConfig};
 use crate::error::{AgentError, Result};
 use crate::features::FeatureExtractor;
 use crate::learner::Learner;
 use crate::network::ActorCritic;
 use crate::normalizer::RunningMeanStd;
+use crate::policy_dir::load_policy_checkpoint;
 use crate::prior::{ActionPrior, PriorBank};
 use crate::tensors::to_vec;
 
@@ -23,7 +23,7 @@ use crate::tensors::to_vec;
 /// checksum of its weights.
 pub fn load_encoder(dir: Option<&Path>, assets: &Path) -> Result<(Arc<FrozenEncoder>, String)> {
     let dir = dir.map_or_else(|| vw_swae::bundled_encoder_dir(assets), Path::to_path_buf);
-    let (_, manifest) = vw_swae::checkpoint::read_manifest(&dir)?;
+    let (_, manifest) = vw_swae::swae_dir::read_manifest(&dir)?;
     let encoder = FrozenEncoder::load(&dir)?;
     Ok((Arc::new(encoder), manifest.weights_fnv1a64))
 }

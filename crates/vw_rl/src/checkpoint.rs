@@ -20,14 +20,14 @@ use burn::optim::ModuleOptimizer;
 use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
 use vw_policy::ActorCritic;
-pub use vw_policy::checkpoint::{
+pub use vw_policy::policy_dir::{
     CONFIG_FILE, FORMAT, FileSum, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE, VERSION,
 };
-use vw_policy::checkpoint::{check_manifest, load_network};
+use vw_policy::policy_dir::{check_manifest, load_network, upgrade_checkpoint_config};
 
 use crate::config::TrainConfig;
 use crate::error::{Result, RlError};
-use crate::trainer::TrainerState;
+use crate::state::TrainerState;
 
 /// Checkpoint directory name inside a run directory.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
@@ -175,15 +175,16 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
         ));
     }
     let config_path = dir.join(CONFIG_FILE);
-    let mut config = TrainConfig::from_file(&config_path)
+    let origin = config_path.display().to_string();
+    // A config written before a field existed reads as what it was trained with.
+    let config = std::fs::read_to_string(&config_path)
+        .map_err(|e| RlError::io("reading", &config_path, e))
+        .and_then(|text| TrainConfig::parse_table(&text, &origin))
+        .and_then(|mut table| {
+            upgrade_checkpoint_config(manifest.version, &mut table);
+            TrainConfig::from_table(table, &origin)
+        })
         .map_err(|e| RlError::bad_checkpoint(&config_path, e.to_string()))?;
-    if manifest.version == 1 {
-        config.ppo.prior_input = false;
-    }
-    if manifest.version < 3 {
-        // Written before `ppo.speed_output`: trained with today's `symmetric`.
-        config.ppo.speed_output = vw_policy::SpeedOutput::Symmetric;
-    }
     Ok((config, manifest))
 }
 

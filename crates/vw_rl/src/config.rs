@@ -35,9 +35,9 @@ pub struct PpoConfig {
     pub gamma: f32,
     /// GAE lambda. Default 0.95.
     pub gae_lambda: f32,
-    /// Minibatches per epoch. Default 8 (minibatch 256; cleanrl: 32 of 64). With 32 the
-    /// approximate KL per update sat near 0.03 and a third of the samples were clipped:
-    /// 320 small steps on 2048 noisy samples moved the policy too far.
+    /// Minibatches per epoch. Default 8 (minibatch 256; cleanrl: 32 of 64): many small
+    /// steps on one noisy rollout moved the policy too far
+    /// (docs/results/notebook/config-history.md).
     pub num_minibatches: usize,
     /// Optimisation epochs per rollout. Default 10.
     pub update_epochs: usize,
@@ -55,7 +55,7 @@ pub struct PpoConfig {
     /// Global gradient-norm clip. Default 0.5.
     pub max_grad_norm: f32,
     /// Stop the epochs early when the approximate KL passes this. Default 0.02 (cleanrl:
-    /// none; with it and 8 minibatches the KL stays near 0.01 and clipping near 0.13).
+    /// none; it keeps each update small, docs/results/notebook/config-history.md).
     pub target_kl: Option<f32>,
     /// Hidden layer widths of the actor and of the critic (tanh). Default [64, 64].
     pub hidden: Vec<usize>,
@@ -63,10 +63,9 @@ pub struct PpoConfig {
     /// which at a +-1 action bound saturates the throttle half the time and, on a course
     /// 1.3 m wide, steers most episodes off the map before anything is learned).
     pub init_log_std: f32,
-    /// Floor of the log standard deviation. Default -2.3 (std 0.1). Not in cleanrl: on this
-    /// task noise mostly hurts (the course is 1.3 m wide), so PPO shrinks the std steadily;
-    /// unbounded it reached 0.01 within 400k steps, after which tiny mean changes gave
-    /// approx-KL above 1, half the samples clipped, and learning stopped.
+    /// Floor of the log standard deviation. Default -2.3 (std 0.1). Not in cleanrl: on a
+    /// course 1.3 m wide PPO shrinks the noise until learning stops without a floor
+    /// (docs/results/notebook/config-history.md).
     pub min_log_std: f32,
     /// Correlation of the exploration noise from one control step to the next, per
     /// action dimension: `eps_t = rho * eps_(t-1) + sqrt(1 - rho^2) * xi_t`, restarted at
@@ -278,11 +277,10 @@ pub struct CurriculumConfig {
     /// Episodes of the current level the success rate is measured over. Default 50 (the
     /// original's 10 promotes on luck: with 16 envs, 10 episodes finish within a second).
     pub window: usize,
-    /// Success rate that promotes out of stage k (one per stage but the
-    /// last), measured on the training episodes, i.e. with exploration noise. Default
-    /// [0.8, 0.75, 0.65] (the original: 1.0, 1.0, 0.8 over 10 episodes; over 50 noisy
-    /// episodes even a policy that the deterministic evaluation scores 25/25 rarely passes
-    /// 0.9, which stalls the curriculum).
+    /// Success rate that promotes out of stage k (one per stage but the last), measured on
+    /// the training episodes, i.e. with exploration noise. Default [0.8, 0.75, 0.65] (the
+    /// original: 1.0, 1.0, 0.8 over 10 episodes): noisy episodes rarely pass the original's
+    /// thresholds, which stalls the curriculum (docs/results/notebook/config-history.md).
     pub thresholds: Vec<f32>,
     /// Also promote after this fraction of the run's iterations spent at
     /// one stage, so a fixed budget always reaches the last stage (the original trained
@@ -414,11 +412,8 @@ pub struct ValidationConfig {
     /// Validate every this many iterations (0 = never; the last checkpoint is the policy).
     /// Default 20.
     pub every: usize,
-    /// Trials per curriculum stage. Default 50: outcomes on stages 3-4 hinge on small
-    /// differences (the optimistic planner's stage-4 successes of 25 went 10, 13, 14, 13, 6
-    /// for cruise speeds 0.28 to 0.32), so the best of 20 validations on few tasks is
-    /// mostly the luckiest. With 25, a selected policy scored 77 of 100 on the validation
-    /// tasks against its start's 68, and 61 against the prior's 85 on the evaluation's.
+    /// Trials per curriculum stage. Default 50: with few tasks the best of 20 validations
+    /// is mostly the luckiest (docs/results/notebook/config-history.md).
     pub trials: usize,
     /// Base seed of the validation tasks (distinct from training and from the evaluation's
     /// 2024). Default 7000.
@@ -556,13 +551,27 @@ impl TrainConfig {
     /// Parses and validates TOML, an older layout read into today's
     /// ([`upgrade_run_table`]); `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        let parse = |e: toml::de::Error| RlError::ConfigParse {
+        Self::from_table(Self::parse_table(text, origin)?, origin)
+    }
+
+    /// Parses TOML into a table (not yet a config); `origin` names it in errors.
+    pub fn parse_table(text: &str, origin: &str) -> Result<toml::Table> {
+        toml::from_str(text).map_err(|e| RlError::ConfigParse {
             origin: origin.into(),
             message: e.to_string(),
-        };
-        let mut table: toml::Table = toml::from_str(text).map_err(parse)?;
+        })
+    }
+
+    /// Reads and validates a parsed config, an older layout read into today's
+    /// ([`upgrade_run_table`]); `origin` names it in errors.
+    pub fn from_table(mut table: toml::Table, origin: &str) -> Result<Self> {
         upgrade_run_table(&mut table)?;
-        let cfg: Self = table.try_into().map_err(parse)?;
+        let cfg: Self = table
+            .try_into()
+            .map_err(|e: toml::de::Error| RlError::ConfigParse {
+                origin: origin.into(),
+                message: e.to_string(),
+            })?;
         cfg.validate()?;
         Ok(cfg)
     }

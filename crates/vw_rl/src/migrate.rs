@@ -10,16 +10,19 @@
 //! | `curriculum.mode = "adaptive"` and `curriculum.adaptive_{start,step}`, `raise_above`, `lower_below` | `experimental.adaptive_curriculum.{start, step, raise_above, lower_below}` |
 //! | `curriculum.mode = "threshold"` (and the adaptive keys beside it) | dropped: no `adaptive_curriculum` is the threshold curriculum |
 //!
-//! A key found in both places is an error, never a silent choice.
-
-use std::path::{Path, PathBuf};
+//! A key found in both places is an error, never a silent choice. Checkpoints of an older
+//! format also get what they were trained with but did not write
+//! ([`upgrade_checkpoint_config`]: `ppo.prior_input = false` before version 2,
+//! `ppo.speed_output = "symmetric"` before version 3).
+//!
+//! Everything here rewrites a table or a JSON value in memory; `vw upgrade` (in `vw_cli`)
+//! rewrites files with it.
 
 use vw_env::legacy::take_reward_shaping;
-use vw_policy::checkpoint::CONFIG_FILE;
 
-use crate::checkpoint::read_manifest;
-use crate::config::TrainConfig;
 use crate::error::{Result, RlError};
+
+pub use vw_policy::policy_dir::upgrade_checkpoint_config;
 
 /// The old `[curriculum]` keys of the adaptive curriculum, and their names now.
 const ADAPTIVE_KEYS: [(&str, &str); 4] = [
@@ -161,137 +164,9 @@ pub fn upgrade_manifest_json(manifest: &mut serde_json::Value) -> Result<()> {
     Ok(())
 }
 
-/// Rewrites one run config file in today's layout, keeping every other key, its order
-/// and its value as they are; says whether it changed anything.
-fn upgrade_config_file(path: &Path) -> Result<bool> {
-    let text = std::fs::read_to_string(path).map_err(|e| RlError::io("reading", path, e))?;
-    let origin = path.display().to_string();
-    let parse = |message: String| RlError::ConfigParse {
-        origin: origin.clone(),
-        message,
-    };
-    let table: toml::Table = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
-    let mut upgraded = table.clone();
-    upgrade_run_table(&mut upgraded)?;
-    if upgraded == table {
-        return Ok(false);
-    }
-    let new = toml::to_string_pretty(&upgraded).map_err(|e| parse(e.to_string()))?;
-    // What is written must load, and mean what the old file meant.
-    if TrainConfig::from_toml(&new, &origin)? != TrainConfig::from_toml(&text, &origin)? {
-        return Err(parse("the upgraded config would read differently".into()));
-    }
-    vw_files::write_atomic(path, new.as_bytes())
-        .map_err(|e| RlError::io(e.action, &e.path, e.source))?;
-    Ok(true)
-}
-
-/// Rewrites a run config (`.toml`) or the `config.toml` of a checkpoint / exported
-/// policy directory of an earlier layout in today's; returns the files it rewrote (none
-/// if they were current). A checkpoint's `manifest.json` is left as it is: loading reads
-/// its older trainer state ([`upgrade_manifest_json`]), and rewriting would re-print its
-/// numbers.
-pub fn upgrade_files(path: &Path) -> Result<Vec<PathBuf>> {
-    let file = if path.is_dir() {
-        read_manifest(path)?;
-        path.join(CONFIG_FILE)
-    } else if path.extension().is_some_and(|e| e == "toml") {
-        path.to_path_buf()
-    } else {
-        return Err(RlError::config(
-            "path",
-            path.display(),
-            "is neither a run config (.toml) nor a checkpoint directory",
-        ));
-    };
-    Ok(if upgrade_config_file(&file)? {
-        vec![file]
-    } else {
-        Vec::new()
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experimental::AdaptiveCurriculum;
-    use vw_env::TiltBasis;
-
-    const OLD: &str = r#"
-total_steps = 4096
-[env.reward]
-goal_bonus = 3000.0
-tilt_rate_weight = 100.0
-tilt_rate_basis = "metre"
-steer_rate_weight = 0.0
-[ppo]
-tilt_input = true
-[curriculum]
-mode = "adaptive"
-window = 20
-adaptive_start = 0.5
-adaptive_step = 0.1
-raise_above = 0.9
-lower_below = 0.4
-[validation]
-keep_each = true
-"#;
-
-    #[test]
-    fn an_old_run_config_reads_with_every_value_in_its_new_place() {
-        let c = TrainConfig::from_toml(OLD, "old.toml").unwrap();
-        let x = &c.experimental;
-        assert!(x.tilt_input && x.keep_each);
-        assert_eq!(x.reward.tilt_rate_weight, 100.0);
-        assert_eq!(x.reward.tilt_rate_basis, TiltBasis::Metre);
-        assert_eq!(
-            x.adaptive_curriculum,
-            Some(AdaptiveCurriculum {
-                start: 0.5,
-                step: 0.1,
-                raise_above: 0.9,
-                lower_below: 0.4,
-            })
-        );
-        assert_eq!((c.curriculum.window, c.total_steps), (20, 4096));
-        assert_eq!(c.curriculum_name(), "adaptive");
-        // Written back, it is today's layout and reads the same.
-        let text = c.to_toml().unwrap();
-        assert!(!text.contains("adaptive_start") && text.contains("[experimental"));
-        assert_eq!(TrainConfig::from_toml(&text, "new.toml").unwrap(), c);
-    }
-
-    #[test]
-    fn a_threshold_run_drops_the_unused_adaptive_keys() {
-        let old = OLD.replace("mode = \"adaptive\"", "mode = \"threshold\"");
-        let c = TrainConfig::from_toml(&old, "old.toml").unwrap();
-        assert_eq!(c.experimental.adaptive_curriculum, None);
-        assert_eq!(c.curriculum_name(), "threshold");
-    }
-
-    #[test]
-    fn a_key_in_both_places_or_a_removed_one_in_use_is_an_error() {
-        let both = format!("{OLD}[experimental]\ntilt_input = false\n");
-        let e = TrainConfig::from_toml(&both, "both.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("both"), "{e}");
-        let steer = OLD.replace("steer_rate_weight = 0.0", "steer_rate_weight = 2.0");
-        let e = TrainConfig::from_toml(&steer, "s.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("steer_rate_weight") && e.contains("removed"),
-            "{e}"
-        );
-        for bad in ["mode = \"sideways\"", "mode = 5"] {
-            let mode = OLD.replace("mode = \"adaptive\"", bad);
-            let e = TrainConfig::from_toml(&mode, "m.toml")
-                .unwrap_err()
-                .to_string();
-            assert!(e.contains("curriculum.mode"), "{e}");
-        }
-    }
 
     #[test]
     fn an_old_manifest_state_moves_the_adaptive_parameters() {
@@ -309,18 +184,35 @@ keep_each = true
     }
 
     #[test]
-    fn upgrading_a_file_keeps_its_other_lines_and_a_current_one_untouched() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("run.toml");
-        std::fs::write(&path, OLD).unwrap();
-        assert_eq!(upgrade_files(&path).unwrap(), vec![path.clone()]);
-        let new = std::fs::read_to_string(&path).unwrap();
-        assert!(new.starts_with("total_steps = 4096\n"), "{new}");
-        assert!(!new.contains("seed ="), "no defaults are written in: {new}");
-        assert!(upgrade_files(&path).unwrap().is_empty());
-        let e = upgrade_files(&dir.path().join("x.json"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("neither"), "{e}");
+    fn an_old_run_table_moves_its_keys_into_experimental_and_drops_emptied_tables() {
+        let mut t: toml::Table = toml::from_str(
+            "[ppo]\ntilt_input = true\n[validation]\nkeep_each = true\n[curriculum]\nmode = \"threshold\"\n",
+        )
+        .unwrap();
+        upgrade_run_table(&mut t).unwrap();
+        let x = t["experimental"].as_table().unwrap();
+        assert_eq!(x["tilt_input"].as_bool(), Some(true));
+        assert_eq!(x["keep_each"].as_bool(), Some(true));
+        assert!(!x.contains_key("adaptive_curriculum"), "{t}");
+        for emptied in ["ppo", "validation", "curriculum"] {
+            assert!(!t.contains_key(emptied), "{t}");
+        }
+    }
+
+    #[test]
+    fn old_checkpoint_formats_get_the_fields_they_trained_with() {
+        let mut v1 = toml::Table::new();
+        upgrade_checkpoint_config(1, &mut v1);
+        let ppo = v1["ppo"].as_table().unwrap();
+        assert_eq!(ppo["prior_input"].as_bool(), Some(false));
+        assert_eq!(ppo["speed_output"].as_str(), Some("symmetric"));
+        let mut v2: toml::Table = toml::from_str("[ppo]\nprior_input = true\n").unwrap();
+        upgrade_checkpoint_config(2, &mut v2);
+        assert_eq!(v2["ppo"]["prior_input"].as_bool(), Some(true));
+        assert_eq!(v2["ppo"]["speed_output"].as_str(), Some("symmetric"));
+        let mut v3: toml::Table = toml::from_str("[ppo]\nspeed_output = \"forward\"\n").unwrap();
+        let before = v3.clone();
+        upgrade_checkpoint_config(3, &mut v3);
+        assert_eq!(v3, before);
     }
 }

@@ -1,11 +1,11 @@
 //! PPO training. [`Trainer::iterate`] reads top to bottom like cleanrl's
-//! `ppo_continuous_action.py`: the rollout (`trainer/rollout.rs`) with its episode
-//! bookkeeping (`trainer/episodes.rs`) and truncation bootstraps (`trainer/bootstrap.rs`),
-//! GAE, the clipped-surrogate epochs (`trainer/update.rs`), the curriculum step and the
-//! log record (`trainer/log.rs`); [`Trainer::run`] adds validation
-//! (`trainer/validation.rs`) and checkpoints.
+//! `ppo_continuous_action.py`, and the files of `trainer/` follow it in loop order:
+//! the policy frozen for the iteration (`sampler.rs`); 1. the rollout with its episode
+//! bookkeeping and final values (`rollout.rs`); 2. the advantages (`advantages.rs`);
+//! 3. the update (`update.rs`); 4. the curriculum step (`curriculum.rs`); 5. the log
+//! record (`log.rs`). [`Trainer::run`] adds validation (`validation.rs`) and checkpoints;
+//! the optional warm start (`warm_start.rs`) runs once before the first iteration.
 
-use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -15,9 +15,8 @@ use burn::optim::{AdamConfig, ModuleOptimizer};
 use burn::tensor::Device;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use vw_env::Observation;
-use vw_policy::{ACT_DIM, ActorCritic, FeatureExtractor, PriorBank, RunningMeanStd};
+use vw_policy::{ACT_DIM, ActorCritic, FeatureExtractor, PriorBank};
 use vw_swae::FrozenEncoder;
 
 use crate::checkpoint::{CHECKPOINT_DIR, find_checkpoint, load_checkpoint, save_checkpoint};
@@ -25,62 +24,41 @@ use crate::config::TrainConfig;
 use crate::curriculum::{CurriculumState, weight_key};
 use crate::envs::TrainingEnvs;
 use crate::error::{HookError, Result, RlError};
-use crate::normalize::RewardScaler;
-use crate::record::IterationRecord;
-use crate::warm_start::WarmStartSummary;
+use crate::state::TrainerState;
+use crate::train_log::IterationRecord;
 use vw_env::mix_seed;
 
-mod action_stats;
-mod bootstrap;
-mod episodes;
-mod log;
+// Before the loop.
+mod warm_start;
+
+// One iteration, in order: the policy frozen for it, then steps 1 to 5.
+mod sampler;
+
 mod rollout;
+
+mod advantages;
+
 mod update;
+
+mod curriculum;
+
+mod log;
+
+// After an iteration.
 mod validation;
 
 use log::IterationSummary;
-use rollout::Sampler;
+use rollout::RolloutBuffer;
+use sampler::Sampler;
 
-pub use validation::{BEST_DIR, VALIDATED_DIR, Validation, validated_dir};
+pub use advantages::explained_variance;
+pub use validation::{BEST_DIR, VALIDATED_DIR, validated_dir};
+pub use warm_start::WARM_START_STREAM;
 
 /// ChaCha8 stream of the action noise.
 pub const NOISE_STREAM: u64 = 40;
 /// ChaCha8 stream of the minibatch order.
 pub const SHUFFLE_STREAM: u64 = 41;
-
-/// Everything besides weights and optimiser that a resumed run needs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainerState {
-    /// Iterations completed.
-    pub iteration: usize,
-    /// Environment steps taken.
-    pub global_step: u64,
-    /// Episodes finished.
-    pub episodes: u64,
-    /// Observation statistics (used by the exported policy too).
-    pub obs_rms: RunningMeanStd,
-    /// Reward scaling statistics.
-    pub reward_scaler: RewardScaler,
-    /// The curriculum.
-    pub curriculum: CurriculumState,
-    /// Latest episode returns per terrain weight (key: `w * 1000`).
-    pub recent_returns: BTreeMap<i32, VecDeque<f32>>,
-    /// Best mean of a full window of returns per terrain weight (the paper's last row).
-    pub best_mean_return: BTreeMap<i32, f32>,
-    /// Training wall time before this process (s).
-    pub wall_s: f64,
-    /// The log, one record per iteration.
-    pub log: Vec<IterationRecord>,
-    /// The behaviour-cloning warm start, if the run had one.
-    #[serde(default)]
-    pub warm_start: Option<WarmStartSummary>,
-    /// Validation results `(iteration, successes per stage, mean return)`.
-    #[serde(default)]
-    pub validations: Vec<Validation>,
-    /// Iteration of the best validation so far (saved in `<run>/best/`).
-    #[serde(default)]
-    pub best_iteration: Option<usize>,
-}
 
 /// Loads the run's frozen encoder and its weights' checksum.
 pub fn load_encoder(config: &TrainConfig, assets: &Path) -> Result<(Arc<FrozenEncoder>, String)> {
@@ -103,16 +81,10 @@ pub struct Trainer {
     model: Option<ActorCritic>,
     optim: ModuleOptimizer,
     pub(crate) envs: TrainingEnvs,
-    next_x: Vec<f32>,
-    /// Prior action means of the current observations `[num_envs, ACT_DIM]`.
-    next_prior: Vec<f32>,
     /// The prior's controllers, one per environment.
     pub(crate) priors: PriorBank,
-    ep_return: Vec<f32>,
-    ep_len: Vec<usize>,
-    /// Exploration noise of the last step `[num_envs, ACT_DIM]` (`ppo.noise_correlation`),
-    /// `None` for an environment whose episode just started.
-    noise_state: Vec<Option<[f32; ACT_DIM]>>,
+    /// The rollout's rows and what carries from one rollout to the next.
+    buffer: RolloutBuffer,
     pub(crate) state: TrainerState,
     started: Instant,
 }
@@ -149,21 +121,7 @@ impl Trainer {
             config.experimental.adaptive_curriculum,
             config.env.curriculum.weights.clone(),
         );
-        let state = TrainerState {
-            iteration: 0,
-            global_step: 0,
-            episodes: 0,
-            obs_rms: RunningMeanStd::new(features.dim()),
-            reward_scaler: RewardScaler::new(p.num_envs, p.gamma),
-            curriculum,
-            recent_returns: BTreeMap::new(),
-            best_mean_return: BTreeMap::new(),
-            wall_s: 0.0,
-            log: Vec::new(),
-            warm_start: None,
-            validations: Vec::new(),
-            best_iteration: None,
-        };
+        let state = TrainerState::new(features.dim(), p.num_envs, p.gamma, curriculum);
         let mut trainer = Self::assemble(
             config,
             assets,
@@ -255,6 +213,7 @@ impl Trainer {
         let envs = TrainingEnvs::new(&config.env, config.experimental.reward, assets, &weights)?;
         let priors = PriorBank::new(config.ppo.action_prior, n, config.ppo.action_scale);
         std::fs::create_dir_all(run_dir).map_err(|e| RlError::io("creating", run_dir, e))?;
+        let buffer = RolloutBuffer::new(n, config.ppo.num_steps, features.dim());
         let mut trainer = Self {
             config,
             assets: assets.to_path_buf(),
@@ -265,12 +224,8 @@ impl Trainer {
             model: Some(model),
             optim,
             envs,
-            next_x: Vec::new(),
-            next_prior: Vec::new(),
             priors,
-            ep_return: vec![0.0; n],
-            ep_len: vec![0; n],
-            noise_state: vec![None; n],
+            buffer,
             state,
             started: Instant::now(),
         };
@@ -285,11 +240,9 @@ impl Trainer {
         let obs = self.envs.reset(mix_seed(self.config.seed, salt))?;
         self.priors.reset_all();
         let prior = self.priors.means(&obs)?;
-        self.next_x = self.observe(&obs, &prior, true)?;
-        self.next_prior = prior;
-        self.ep_return.iter_mut().for_each(|r| *r = 0.0);
-        self.ep_len.iter_mut().for_each(|l| *l = 0);
-        self.noise_state.iter_mut().for_each(|e| *e = None);
+        self.buffer.next_x = self.observe(&obs, &prior, true)?;
+        self.buffer.next_prior = prior;
+        self.buffer.restart_episodes();
         self.state
             .reward_scaler
             .returns
@@ -392,9 +345,9 @@ impl Trainer {
         )
     }
 
-    /// One iteration, top to bottom: rollout with the current policy (episode bookkeeping
-    /// and truncation bootstraps on the way), advantages, PPO update, curriculum step,
-    /// log record. Returns the record.
+    /// One iteration, top to bottom: freeze the policy, 1. rollout (episode bookkeeping
+    /// and truncation bootstraps on the way), 2. advantages, 3. PPO update, 4. curriculum
+    /// step, 5. log record. Returns the record.
     pub fn iterate(&mut self) -> Result<IterationRecord> {
         let t0 = Instant::now();
         let iteration = self.state.iteration;
@@ -406,13 +359,14 @@ impl Trainer {
         let (d, min_log_std) = (self.features.dim(), self.config.ppo.min_log_std);
         let mut sampler = Sampler::new(net, plain, d, min_log_std, noise)?;
 
-        let (ro, tally, action_stats) = self.rollout(&mut sampler)?;
-        let (advantages, returns) = self.advantages(&sampler, &ro)?;
-        let explained_variance = explained_variance(&ro.values, &returns);
+        let (tally, action_stats) = self.rollout(&mut sampler)?;
+        let (gamma, lambda) = (self.config.ppo.gamma, self.config.ppo.gae_lambda);
+        let (advantages, returns) = self.buffer.advantages(&sampler, gamma, lambda)?;
+        let explained_variance = explained_variance(&self.buffer.values, &returns);
         let rollout_s = t0.elapsed().as_secs_f64();
 
         let t1 = Instant::now();
-        let stats = self.update(&ro, &advantages, &returns, learning_rate, iteration)?;
+        let stats = self.update(&advantages, &returns, learning_rate, iteration)?;
         let update_s = t1.elapsed().as_secs_f64();
 
         self.state.iteration += 1;
@@ -459,19 +413,4 @@ pub fn best_per_stage(state: &TrainerState, config: &TrainConfig) -> Vec<Option<
         .iter()
         .map(|&w| state.best_mean_return.get(&weight_key(w)).copied())
         .collect()
-}
-
-/// `1 - Var(returns - values) / Var(returns)` (NaN where the returns are constant).
-pub fn explained_variance(values: &[f32], returns: &[f32]) -> f32 {
-    let var = |v: &mut dyn Iterator<Item = f32>| {
-        let xs: Vec<f64> = v.map(f64::from).collect();
-        let mean = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len().max(1) as f64
-    };
-    let vy = var(&mut returns.iter().copied());
-    if vy == 0.0 {
-        return f32::NAN;
-    }
-    let vr = var(&mut returns.iter().zip(values).map(|(r, v)| r - v));
-    (1.0 - vr / vy) as f32
 }

@@ -1,6 +1,6 @@
 //! Fuzzing the trainer's loaders: the training config (`TrainConfig` TOML), training
 //! checkpoints (`vw_rl::load_checkpoint`) and policy directories
-//! (`vw_policy::checkpoint::load_policy_checkpoint`, what `vw eval --policy` and
+//! (`vw_policy::policy_dir::load_policy_checkpoint`, what `vw eval --policy` and
 //! `vertiwheel.Policy` read). Each target runs for `VW_FUZZ_SECS` (default 10) or
 //! `VW_FUZZ_CASES` executions (see `vw_fuzz`); every input must load or give an error,
 //! never panic.
@@ -126,7 +126,7 @@ fn fuzz_policy_checkpoint() {
         .seed_words()
         .run(|parts| {
             write_checkpoint(&dir, parts);
-            vw_policy::checkpoint::load_policy_checkpoint(&dir, &Default::default()).map(|_| ())
+            vw_policy::policy_dir::load_policy_checkpoint(&dir, &Default::default()).map(|_| ())
         });
 }
 

@@ -6,12 +6,12 @@ use std::time::Instant;
 
 use burn::tensor::Device;
 
-use crate::checkpoint::load_checkpoint;
 use crate::config::ModelConfig;
 use crate::error::{Result, SwaeError};
 use crate::eval::{LatentNorm, crops_tensor, read_vec};
 use crate::fast::{FastEncoder, LayerTimes};
 use crate::model::Encoder;
+use crate::swae_dir::load_checkpoint;
 
 /// A pretrained SWAE encoder with its latent normalisation, ready for inference.
 ///

@@ -9,11 +9,10 @@
 //! - [`swd`]: the sliced Wasserstein distance;
 //! - [`train`]: pretraining (Adam, cosine learning rate, per-epoch log);
 //! - [`eval`]: reconstruction RMSE against the crop-mean baseline, latent statistics;
-//! - [`checkpoint`]: config + manifest + burnpack weights, checked on load;
+//! - [`swae_dir`]: config + manifest + burnpack weights, checked on load;
 //! - [`FrozenEncoder`]: the inference-only encoder for RL, on a hand-written CPU kernel
 //!   (`fast`) with burn as the reference.
 
-pub mod checkpoint;
 pub mod config;
 pub mod dataset;
 mod error;
@@ -21,13 +20,13 @@ pub mod eval;
 mod fast;
 mod frozen;
 pub mod model;
+pub mod swae_dir;
 pub mod swd;
 pub mod train;
 
 use std::path::{Path, PathBuf};
 
 pub use burn::tensor::Device;
-pub use checkpoint::{Checkpoint, Manifest, TrainingSummary, load_checkpoint, save_checkpoint};
 pub use config::{DatasetConfig, ModelConfig, Prior, SwaeConfig, TrainConfig};
 pub use dataset::{CropDataset, generate_datasets};
 pub use error::{Result, SwaeError};
@@ -35,6 +34,7 @@ pub use eval::{EvalReport, GroupEval, LatentNorm, evaluate};
 pub use fast::LayerTimes;
 pub use frozen::FrozenEncoder;
 pub use model::Swae;
+pub use swae_dir::{Checkpoint, Manifest, TrainingSummary, load_checkpoint, save_checkpoint};
 pub use train::{EpochRecord, Progress, StepLosses, Trained, Trainer, train};
 
 /// Where the bundled pretrained encoder lives inside an asset directory.

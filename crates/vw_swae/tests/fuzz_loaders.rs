@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use vw_files::fnv1a64;
 use vw_fuzz::Fuzz;
-use vw_swae::checkpoint::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
+use vw_swae::swae_dir::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
 use vw_swae::{CropDataset, SwaeConfig};
 
 fn bundled() -> PathBuf {

@@ -9,10 +9,10 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vw_swae::checkpoint::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
 use vw_swae::dataset::{CropDataset, build_sources};
 use vw_swae::eval::{encode_raw, reconstruct};
 use vw_swae::model::flat_parameters;
+use vw_swae::swae_dir::{CONFIG_FILE, MANIFEST_FILE, WEIGHTS_FILE};
 use vw_swae::swd::{matrix, random_projections, sliced_wasserstein};
 use vw_swae::{
     Device, FrozenEncoder, SwaeConfig, SwaeError, Trainer, TrainingSummary, load_checkpoint,
@@ -309,7 +309,7 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
     let garbage = vec![7u8; 300];
     std::fs::write(d.path().join(WEIGHTS_FILE), &garbage).unwrap();
     let m = std::fs::read_to_string(d.path().join(MANIFEST_FILE)).unwrap();
-    let (_, manifest) = vw_swae::checkpoint::read_manifest(good.path()).unwrap();
+    let (_, manifest) = vw_swae::swae_dir::read_manifest(good.path()).unwrap();
     let m = m
         .replace(
             &format!("weights_bytes = {}", manifest.weights_bytes),
@@ -350,7 +350,7 @@ fn corrupted_truncated_or_mismatched_checkpoints_give_clear_errors() {
         d.path().join(WEIGHTS_FILE),
     )
     .unwrap();
-    let (_, bigman) = vw_swae::checkpoint::read_manifest(bigdir.path()).unwrap();
+    let (_, bigman) = vw_swae::swae_dir::read_manifest(bigdir.path()).unwrap();
     let m = std::fs::read_to_string(d.path().join(MANIFEST_FILE))
         .unwrap()
         .replace(
@@ -533,7 +533,7 @@ fn the_bundled_encoder_loads_and_encodes() {
     let enc = FrozenEncoder::load(&dir).unwrap();
     assert_eq!(enc.crop_size(), 64);
     assert_eq!(enc.latent(), SwaeConfig::default().model.latent);
-    let (config, manifest) = vw_swae::checkpoint::read_manifest(&dir).unwrap();
+    let (config, manifest) = vw_swae::swae_dir::read_manifest(&dir).unwrap();
     // The defaults but for the held-out scans, which it was trained before.
     let mut defaults = SwaeConfig::default();
     defaults.dataset.held_out_scans.clear();

@@ -1,11 +1,11 @@
-//! The iteration's log record (cleanrl's TensorBoard scalars) from what the rollout, the
-//! bookkeeping and the update measured.
+//! Step 5 of an iteration, the log: the iteration's record (cleanrl's TensorBoard
+//! scalars) from what the rollout, the bookkeeping and the update measured.
 
 use super::Trainer;
-use super::action_stats::ActionMeans;
-use super::episodes::{EpisodeTally, Level};
+use super::curriculum::Level;
+use super::rollout::{ActionMeans, EpisodeTally};
 use super::update::UpdateStats;
-use crate::record::IterationRecord;
+use crate::train_log::IterationRecord;
 
 /// What one iteration measured, gathered for its record.
 pub(super) struct IterationSummary {

@@ -1,38 +1,62 @@
-//! The rollout: `num_steps` steps of every environment with the current policy, on the
-//! plain device (no autodiff graph), stored `T x N` row-major for GAE and the update.
+//! Step 1 of an iteration, the rollout: `ppo.num_steps` steps of every environment with
+//! the frozen policy ([`Sampler`]), stored `T x N` row-major in the [`RolloutBuffer`].
+//! On the way: the episodes that end are booked (`rollout/episodes.rs`), the truncated
+//! ones get the value of their final observation for GAE, and the actions' make-up is
+//! tallied for the log (`rollout/action_stats.rs`).
 
-use burn::tensor::Device;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use vw_env::Action;
-use vw_policy::tensors::{tensor2, to_vec};
-use vw_policy::{ACT_DIM, ActorCritic};
+use vw_env::{Action, Observation};
+use vw_policy::{ACT_DIM, ActionMap};
 
 use super::Trainer;
-use super::action_stats::ActionStats;
-use super::episodes::EpisodeTally;
-use crate::error::Result;
-use crate::loss::HALF_LN_2PI;
+use super::sampler::Sampler;
+use crate::error::{Result, RlError};
 use crate::noise::ar1_step;
 
-/// One rollout, `T x N` row-major.
-pub(super) struct Rollout {
+mod action_stats;
+mod episodes;
+
+pub(super) use action_stats::{ActionMeans, ActionStats};
+pub(super) use episodes::EpisodeTally;
+
+/// One rollout's rows, `T x N` row-major, and what carries from one rollout to the next
+/// (the environments' current features, the running episodes, the noise state).
+pub(super) struct RolloutBuffer {
+    /// Normalised features `[T * N, d]`.
     pub(super) obs: Vec<f32>,
+    /// Unclipped sampled actions `[T * N, ACT_DIM]` (policy units).
     pub(super) actions: Vec<f32>,
     /// Prior action means `[T * N, ACT_DIM]`, added to the actor's output.
     pub(super) priors: Vec<f32>,
+    /// Log-probabilities of the actions `[T * N]`.
     pub(super) log_probs: Vec<f32>,
+    /// Rewards, scaled with `ppo.norm_reward` `[T * N]`.
     pub(super) rewards: Vec<f32>,
+    /// Critic values `[T * N]`.
     pub(super) values: Vec<f32>,
+    /// Episode ended by the task (goal, rollover, off the map) `[T * N]`.
     pub(super) terminated: Vec<bool>,
+    /// Episode cut by the time limit or a physics fault `[T * N]`.
     pub(super) truncated: Vec<bool>,
-    /// `V(final observation)` of the episodes truncated at each step, 0 elsewhere.
+    /// `V(final observation)` of the episodes truncated at each step, 0 elsewhere `[T * N]`.
     pub(super) final_values: Vec<f32>,
+    /// Normalised features of the environments' current observations `[N, d]`.
+    pub(super) next_x: Vec<f32>,
+    /// Prior action means of the current observations `[N, ACT_DIM]`.
+    pub(super) next_prior: Vec<f32>,
+    /// Raw return so far of each running episode `[N]`.
+    pub(super) ep_return: Vec<f32>,
+    /// Length so far (control steps) of each running episode `[N]`.
+    pub(super) ep_len: Vec<usize>,
+    /// Exploration noise of the last step `[N, ACT_DIM]` (`ppo.noise_correlation`),
+    /// `None` for an environment whose episode just started.
+    pub(super) noise_state: Vec<Option<[f32; ACT_DIM]>>,
 }
 
-impl Rollout {
-    /// Empty buffers for `rows` steps of `d` features.
-    fn with_capacity(rows: usize, d: usize) -> Self {
+impl RolloutBuffer {
+    /// Empty buffers for `steps` steps of `n` environments with `d` features.
+    pub(super) fn new(n: usize, steps: usize, d: usize) -> Self {
+        let rows = n * steps;
         Self {
             obs: Vec::with_capacity(rows * d),
             actions: Vec::with_capacity(rows * ACT_DIM),
@@ -43,86 +67,83 @@ impl Rollout {
             terminated: Vec::with_capacity(rows),
             truncated: Vec::with_capacity(rows),
             final_values: Vec::with_capacity(rows),
+            next_x: Vec::new(),
+            next_prior: Vec::new(),
+            ep_return: vec![0.0; n],
+            ep_len: vec![0; n],
+            noise_state: vec![None; n],
         }
     }
-}
 
-/// The policy a rollout samples from: the network frozen for the iteration, its action
-/// standard deviation (`log_std` floored at `ppo.min_log_std`) and the action noise.
-pub(super) struct Sampler {
-    net: ActorCritic,
-    device: Device,
-    d: usize,
-    pub(super) std: Vec<f32>,
-    /// `sum(log_std) + ACT_DIM * ln(2 pi) / 2`, the Gaussian log-density's constant.
-    lp_const: f32,
-    noise: ChaCha8Rng,
-}
-
-impl Sampler {
-    /// Freezes `net` (moved to the plain `device`) for a rollout of `d`-feature rows.
-    pub(super) fn new(
-        net: ActorCritic,
-        device: Device,
-        d: usize,
-        min_log_std: f32,
-        noise: ChaCha8Rng,
-    ) -> Result<Self> {
-        let log_std: Vec<f32> = to_vec(net.log_std.val())?
-            .into_iter()
-            .map(|l| l.max(min_log_std))
-            .collect();
-        let std = log_std.iter().map(|l| l.exp()).collect();
-        let lp_const = log_std.iter().sum::<f32>() + ACT_DIM as f32 * HALF_LN_2PI;
-        Ok(Self {
-            net,
-            device,
-            d,
-            std,
-            lp_const,
-            noise,
-        })
+    /// Environments.
+    pub(super) fn num_envs(&self) -> usize {
+        self.ep_len.len()
     }
 
-    /// The actor's means (prior added) and the critic's values for `n` feature rows.
-    fn means_and_values(&self, x: &[f32], prior: &[f32], n: usize) -> Result<(Vec<f32>, Vec<f32>)> {
-        let x = tensor2(x.to_vec(), n, self.d, &self.device);
-        let prior = tensor2(prior.to_vec(), n, ACT_DIM, &self.device);
-        let mean = to_vec(self.net.actor_mean(x.clone()) + prior)?;
-        Ok((mean, to_vec(self.net.value(x))?))
+    /// Empties the rows for the next rollout; what carries over stays.
+    fn clear_rows(&mut self) {
+        self.obs.clear();
+        self.actions.clear();
+        self.priors.clear();
+        self.log_probs.clear();
+        self.rewards.clear();
+        self.values.clear();
+        self.terminated.clear();
+        self.truncated.clear();
+        self.final_values.clear();
     }
 
-    /// The critic's values for `rows` feature rows.
-    pub(super) fn values(&self, x: Vec<f32>, rows: usize) -> Result<Vec<f32>> {
-        Ok(to_vec(self.net.value(tensor2(
-            x,
-            rows,
-            self.d,
-            &self.device,
-        )))?)
+    /// Forgets the running episodes (the environments were reset): their returns,
+    /// lengths and noise restart.
+    pub(super) fn restart_episodes(&mut self) {
+        self.ep_return.iter_mut().for_each(|r| *r = 0.0);
+        self.ep_len.iter_mut().for_each(|l| *l = 0);
+        self.noise_state.iter_mut().for_each(|e| *e = None);
     }
 
-    /// Mean action standard deviation (logged).
-    pub(super) fn mean_std(&self) -> f32 {
-        self.std.iter().sum::<f32>() / self.std.len() as f32
+    /// Samples one action per environment around `mean` (`[n, ACT_DIM]`), with the
+    /// (optionally AR(1)-correlated) exploration noise; stores the unclipped samples and
+    /// their log-probabilities and returns the environment's (scaled) actions.
+    fn sample_actions(
+        &mut self,
+        sampler: &mut Sampler,
+        mean: &[f32],
+        map: &ActionMap,
+        noise_correlation: f32,
+    ) -> Vec<Action> {
+        let mut actions: Vec<Action> = Vec::with_capacity(self.num_envs());
+        for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
+            let mut a = [0.0f32; ACT_DIM];
+            let mut e = [0.0f32; ACT_DIM];
+            let mut lp = -sampler.lp_const;
+            for k in 0..ACT_DIM {
+                let xi: f32 = StandardNormal.sample(&mut sampler.noise);
+                let eps = ar1_step(last.map(|prev| prev[k]), xi, noise_correlation);
+                e[k] = eps;
+                a[k] = m[k] + sampler.std[k] * eps;
+                lp -= 0.5 * eps * eps;
+            }
+            *last = Some(e);
+            // The unclipped sample is what the log-probability refers to.
+            self.actions.extend_from_slice(&a);
+            self.log_probs.push(lp);
+            actions.push(map.to_env(a));
+        }
+        actions
     }
 }
 
 impl Trainer {
-    /// Drives `ppo.num_steps` steps of every environment; returns the rollout, how the
-    /// episodes that ended went, and what the actions were made of.
-    pub(super) fn rollout(
-        &mut self,
-        sampler: &mut Sampler,
-    ) -> Result<(Rollout, EpisodeTally, ActionStats)> {
-        let (n, steps) = (self.config.ppo.num_envs, self.config.ppo.num_steps);
-        let mut ro = Rollout::with_capacity(steps * n, self.features.dim());
+    /// Drives `ppo.num_steps` steps of every environment into `self.buffer`; returns how
+    /// the episodes that ended went and what the actions were made of.
+    pub(super) fn rollout(&mut self, sampler: &mut Sampler) -> Result<(EpisodeTally, ActionStats)> {
+        self.buffer.clear_rows();
         let mut tally = EpisodeTally::default();
         let mut action_stats = ActionStats::default();
-        for _ in 0..steps {
-            self.rollout_step(sampler, &mut ro, &mut tally, &mut action_stats)?;
+        for _ in 0..self.config.ppo.num_steps {
+            self.rollout_step(sampler, &mut tally, &mut action_stats)?;
         }
-        Ok((ro, tally, action_stats))
+        Ok((tally, action_stats))
     }
 
     /// One step of every environment: sample, step, close finished episodes, bootstrap
@@ -130,17 +151,18 @@ impl Trainer {
     fn rollout_step(
         &mut self,
         sampler: &mut Sampler,
-        ro: &mut Rollout,
         tally: &mut EpisodeTally,
         action_stats: &mut ActionStats,
     ) -> Result<()> {
         let n = self.config.ppo.num_envs;
-        let (mean, values) = sampler.means_and_values(&self.next_x, &self.next_prior, n)?;
-        let actions = self.sample_actions(sampler, &mean, ro);
+        let p = &self.config.ppo;
+        let ro = &mut self.buffer;
+        let (mean, values) = sampler.means_and_values(&ro.next_x, &ro.next_prior, n)?;
+        let actions = ro.sample_actions(sampler, &mean, &p.action_map(), p.noise_correlation);
         let sampled = &ro.actions[ro.actions.len() - n * ACT_DIM..];
-        action_stats.record(&mean, &self.next_prior, sampled, self.priors.in_recovery());
-        ro.obs.extend_from_slice(&self.next_x);
-        ro.priors.extend_from_slice(&self.next_prior);
+        action_stats.record(&mean, &ro.next_prior, sampled, self.priors.in_recovery());
+        ro.obs.extend_from_slice(&ro.next_x);
+        ro.priors.extend_from_slice(&ro.next_prior);
         ro.values.extend_from_slice(&values);
 
         let step = self.envs.vec_mut().step(&actions)?;
@@ -157,6 +179,7 @@ impl Trainer {
             let clip = self.config.ppo.reward_clip;
             self.state.reward_scaler.scale(&mut rewards, &done, clip);
         }
+        let ro = &mut self.buffer;
         ro.rewards.extend_from_slice(&rewards);
         ro.terminated.extend_from_slice(&step.terminated);
         ro.truncated.extend_from_slice(&step.truncated);
@@ -168,40 +191,44 @@ impl Trainer {
             }
         }
         let prior = self.priors.means(&step.obs)?;
-        self.next_x = self.observe(&step.obs, &prior, true)?;
-        self.next_prior = prior;
+        self.buffer.next_x = self.observe(&step.obs, &prior, true)?;
+        self.buffer.next_prior = prior;
         Ok(())
     }
 
-    /// Samples one action per environment around `mean` (`[n, ACT_DIM]`), with the
-    /// (optionally AR(1)-correlated) exploration noise; stores the unclipped samples and
-    /// their log-probabilities in `ro` and returns the environment's (scaled) actions.
-    fn sample_actions(
+    /// The value of each truncated episode's final observation (0 for the others): the
+    /// time limit or a physics fault cut it, so GAE bootstraps from it (the environment
+    /// hands back the last valid observation).
+    fn final_values(
         &mut self,
-        sampler: &mut Sampler,
-        mean: &[f32],
-        ro: &mut Rollout,
-    ) -> Vec<Action> {
-        let p = &self.config.ppo;
-        let map = p.action_map();
-        let mut actions: Vec<Action> = Vec::with_capacity(p.num_envs);
-        for (m, last) in mean.chunks_exact(ACT_DIM).zip(&mut self.noise_state) {
-            let mut a = [0.0f32; ACT_DIM];
-            let mut e = [0.0f32; ACT_DIM];
-            let mut lp = -sampler.lp_const;
-            for k in 0..ACT_DIM {
-                let xi: f32 = StandardNormal.sample(&mut sampler.noise);
-                let eps = ar1_step(last.map(|prev| prev[k]), xi, p.noise_correlation);
-                e[k] = eps;
-                a[k] = m[k] + sampler.std[k] * eps;
-                lp -= 0.5 * eps * eps;
-            }
-            *last = Some(e);
-            // The unclipped sample is what the log-probability refers to.
-            ro.actions.extend_from_slice(&a);
-            ro.log_probs.push(lp);
-            actions.push(map.to_env(a));
+        sampler: &Sampler,
+        truncated: &[bool],
+        final_obs: &[Option<Observation>],
+    ) -> Result<Vec<f32>> {
+        let mut final_values = vec![0.0f32; truncated.len()];
+        let trunc: Vec<usize> = (0..truncated.len()).filter(|&i| truncated[i]).collect();
+        if trunc.is_empty() {
+            return Ok(final_values);
         }
-        actions
+        let finals: Vec<Observation> = trunc.iter().filter_map(|&i| final_obs[i].clone()).collect();
+        if finals.len() != trunc.len() {
+            return Err(RlError::Training(format!(
+                "{} truncated episodes but {} final observations to bootstrap from",
+                trunc.len(),
+                finals.len()
+            )));
+        }
+        // The ending episode's prior steps once more (its slot is reset after).
+        let fp = if self.features.prior_input() {
+            self.priors.means_at(&trunc, &finals)?
+        } else {
+            Vec::new()
+        };
+        let fx = self.observe(&finals, &fp, false)?;
+        let fv = sampler.values(fx, finals.len())?;
+        for (&i, v) in trunc.iter().zip(fv) {
+            final_values[i] = v;
+        }
+        Ok(final_values)
     }
 }

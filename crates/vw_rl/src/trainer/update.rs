@@ -1,4 +1,5 @@
-//! The PPO update: clipped-surrogate epochs over shuffled minibatches of one rollout.
+//! Step 3 of an iteration, the PPO update: clipped-surrogate epochs over shuffled
+//! minibatches of the rollout buffer.
 
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
@@ -11,7 +12,7 @@ use vw_policy::ACT_DIM;
 use vw_policy::ActorCritic;
 use vw_policy::tensors::{scalar, tensor1, tensor2};
 
-use super::rollout::Rollout;
+use super::rollout::RolloutBuffer;
 use super::{SHUFFLE_STREAM, Trainer};
 use crate::error::{Result, RlError};
 use crate::loss::{LossCoefficients, LossInput, gaussian_entropy, gaussian_log_prob, ppo_loss};
@@ -88,7 +89,7 @@ struct Minibatch {
 impl Minibatch {
     /// Rows `idx` of `ro` (`d` features per row) and of the advantages and returns.
     fn gather(
-        ro: &Rollout,
+        ro: &RolloutBuffer,
         advantages: &[f32],
         returns: &[f32],
         idx: &[usize],
@@ -127,11 +128,11 @@ impl Minibatch {
 }
 
 impl Trainer {
-    /// Runs `ppo.update_epochs` epochs over `ro` (stopping early past `ppo.target_kl`) at
-    /// learning rate `lr`; returns the summed minibatch diagnostics.
+    /// Runs `ppo.update_epochs` epochs over the rollout buffer with its `advantages` and
+    /// `returns` (stopping early past `ppo.target_kl`) at learning rate `lr`; returns the
+    /// summed minibatch diagnostics.
     pub(super) fn update(
         &mut self,
-        ro: &Rollout,
         advantages: &[f32],
         returns: &[f32],
         lr: f64,
@@ -149,7 +150,7 @@ impl Trainer {
                 if idx.len() < 2 {
                     continue;
                 }
-                let mb = Minibatch::gather(ro, advantages, returns, idx, d, p.norm_adv);
+                let mb = Minibatch::gather(&self.buffer, advantages, returns, idx, d, p.norm_adv);
                 let approx_kl = self.minibatch_step(mb, lr, iteration, &mut stats)?;
                 if p.target_kl.is_some_and(|t| approx_kl > t) {
                     break 'epochs;

@@ -3,36 +3,11 @@
 use std::sync::Arc;
 
 use burn::module::Module;
-use serde::{Deserialize, Serialize};
 
 use super::Trainer;
 use crate::checkpoint::save_checkpoint;
 use crate::error::{Result, RlError};
-
-/// One validation of the deterministic policy.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Validation {
-    /// Iterations completed when it ran.
-    pub iteration: usize,
-    /// Goals per stage.
-    pub successes: Vec<usize>,
-    /// Mean return (paper's reward) over all trials.
-    pub mean_return: f32,
-    /// Mean |roll| per stage (deg; mean over trials of each trial's mean), as in Table I.
-    /// Empty in checkpoints written before it was recorded.
-    #[serde(default)]
-    pub mean_abs_roll_deg: Vec<f32>,
-    /// Mean |pitch| per stage (deg), as `mean_abs_roll_deg`.
-    #[serde(default)]
-    pub mean_abs_pitch_deg: Vec<f32>,
-}
-
-impl Validation {
-    /// Ordering key: total goals, then mean return.
-    fn score(&self) -> (usize, f32) {
-        (self.successes.iter().sum(), self.mean_return)
-    }
-}
+use crate::state::Validation;
 
 /// Directory of the best validated policy inside a run directory.
 pub const BEST_DIR: &str = "best";

@@ -4,8 +4,8 @@
 
 use vw_env::{StepInfo, Termination};
 
-use crate::trainer::Trainer;
 use crate::curriculum::weight_key;
+use crate::trainer::Trainer;
 
 /// How the episodes that ended in one rollout went.
 #[derive(Debug, Default)]
