@@ -1,14 +1,17 @@
 #!/usr/bin/env python3
-"""Checks that CI's later builds compile no dependency the test build compiled already.
+"""Checks that CI's later builds compile no dependency an earlier one compiled already.
 
-Cargo compiles a crate once per feature set, and a build unifies features over the
-packages it selects. Two builds follow `cargo test --workspace`: the `ros` one
-(`--features vw_ros/ros,vw_cli/ros`, rosrust's tree switches on a few more features of
-shared crates) and the wheel's (`python/` alone, in the dev profile, without the other
-crates' features). crates/vw_workspace_hack pins those features in every build, so both
-reuse the test build's dependencies. This compares the builds' unit graphs (`cargo
---unit-graph`, read without building; a nightly flag, hence RUSTC_BOOTSTRAP=1) and fails,
-naming the crates and the features to pin, when one would compile a shared crate again.
+Cargo compiles a crate again whenever its features, or those of anything below it, differ,
+and a build unifies features over the packages and targets it selects. After the default
+clippy pass and test build, `.ci/run` runs clippy with feature ros, the two test files
+that feature adds (rosrust's tree switches on more features of shared crates, and a
+`--test` selection leaves out the other crates' dev-dependencies), and the wheel's build
+(`python/` alone, dev profile). crates/vw_workspace_hack pins those features in every
+build. This compares the builds' unit graphs (`cargo --unit-graph`, read without
+building; a nightly flag, hence RUSTC_BOOTSTRAP=1): a unit of a later build whose crate,
+target and mode the earlier build also compiles must be that very unit (same features,
+profile and dependencies, all the way down). Otherwise it fails, naming the lowest such
+crates, which are the ones to pin.
 """
 
 import json
@@ -16,62 +19,77 @@ import os
 import subprocess
 import sys
 
-ROS = "vw_ros/ros,vw_cli/ros"
-# The crates the feature switches on itself: they are built twice on purpose.
-OWN = ("vw_ros", "vw_cli")
-
-
-# The wheel's own crates: pyo3 and numpy get `extension-module` there, on purpose.
-WHEEL_OWN = ("pyo3", "pyo3-ffi", "pyo3-build-config", "pyo3-macros", "pyo3-macros-backend", "numpy", "vertiwheel-py")
+ROS = ["--features", "vw_ros/ros,vw_cli/ros"]
+# Compiled again on purpose: the crates feature ros switches on, and the wheel's pyo3
+# and numpy (maturin adds `extension-module`).
+OWN = {"vw_ros", "vw_cli"}
+WHEEL_OWN = OWN | {"pyo3", "pyo3-ffi", "pyo3-build-config", "pyo3-macros", "pyo3-macros-backend",
+                   "numpy", "vertiwheel-py"}
+CLIPPY = ["clippy", "--workspace", "--all-targets"]
 TEST = ["test", "--workspace", "--no-run"]
+ROS_TEST = [*TEST, *ROS, "--test", "messages", "--test", "ros_closed_loop"]
 WHEEL = ["build", "--manifest-path", "python/Cargo.toml", "--lib", "--features", "pyo3/extension-module"]
 
 
-def units(args, features=None, own=OWN):
+def graph(args):
     cmd = ["cargo", *args, "--locked", "-Z", "unstable-options", "--unit-graph"]
-    if features:
-        cmd += ["--features", features]
     env = dict(os.environ, RUSTC_BOOTSTRAP="1")
-    out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
-    found = {}
-    for u in json.loads(out)["units"]:
-        pkg = u["pkg_id"].split("#")[-1]
-        name = u["pkg_id"].split("#")[0].rstrip("/").split("/")[-1] if "@" not in pkg else pkg.split("@")[0]
-        if name in own:
-            continue
-        key = (pkg if "@" in pkg else name, u["target"]["name"], u["mode"])
-        found.setdefault(key, set()).add(tuple(u["features"]))
-    return found
+    return json.loads(subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout)["units"]
 
 
-def report(what, missing, test, other):
-    """Prints the units whose feature sets differ between the test build and `what`."""
-    print(f"feature pins: the {what} compiles these crates (and every crate above them) with "
-          "features the test build does not use; pin the features in "
-          "crates/vw_workspace_hack/Cargo.toml:")
-    for k in sorted(missing):
-        print(f"  {k[0]} ({k[1]}, {k[2]}): test build {sorted(test.get(k, []))}, "
-              f"{what} {sorted(other.get(k, []))}")
+def name(u):
+    """`crate@version` (registry) or `crate` (path)."""
+    pkg = u["pkg_id"]
+    tail = pkg.split("#")[-1]
+    return tail if "@" in tail else pkg.split("#")[0].rstrip("/").split("/")[-1]
+
+
+def identities(units):
+    """Each unit's identity: its crate, target, mode, features, profile and platform, and
+    its dependencies' identities."""
+    memo = {}
+
+    def ident(i):
+        if i not in memo:
+            u = units[i]
+            profile = json.dumps({k: v for k, v in u["profile"].items() if k != "name"}, sort_keys=True)
+            deps = tuple(sorted(ident(d["index"]) for d in u["dependencies"]))
+            memo[i] = hash((name(u), u["target"]["name"], u["mode"], tuple(u["features"]), profile,
+                            u.get("platform"), deps))
+        return memo[i]
+
+    return [ident(i) for i in range(len(units))]
+
+
+def recompiled(earlier, later, own):
+    """The lowest units of `later` that compile a crate `earlier` compiled, differently."""
+    seen = set(identities(earlier))
+    slots = {(name(u), u["target"]["name"], u["mode"]): u["features"] for u in earlier}
+    ids = identities(later)
+    again = {i for i, u in enumerate(later)
+             if ids[i] not in seen and name(u).split("@")[0] not in own
+             and (name(u), u["target"]["name"], u["mode"]) in slots}
+    lowest = [i for i in again if not any(d["index"] in again for d in later[i]["dependencies"])]
+    return [(later[i], slots[(name(later[i]), later[i]["target"]["name"], later[i]["mode"])]) for i in lowest]
 
 
 def main():
-    default, ros = units(TEST), units(TEST, ROS)
-    wheel = units(WHEEL, own=OWN + WHEEL_OWN)
+    clippy, test = graph(CLIPPY), graph(TEST)
+    checks = [("clippy with feature ros", clippy, graph([*CLIPPY, *ROS]), OWN),
+              ("ros tests", test, graph(ROS_TEST), OWN),
+              ("wheel", test, graph(WHEEL), WHEEL_OWN)]
     ok = True
-    # The ros build may compile a crate with more feature sets (a build dependency of its
-    # own); it must still hold every set of the default build, or it compiles it again.
-    gone = [k for k in default if not default[k] <= ros.get(k, set())]
-    if gone:
-        report("ros build", gone, default, ros)
-        ok = False
-    # The wheel must need no feature set the test build did not compile.
-    extra = [k for k in wheel if not wheel[k] <= default.get(k, set())]
-    if extra:
-        report("wheel", extra, default, wheel)
-        ok = False
-    if ok:
-        print(f"feature pins: the ros build holds all {len(default)} dependency units of the test "
-              f"build, and the wheel's {len(wheel)} are among them")
+    for what, earlier, later, own in checks:
+        bad = recompiled(earlier, later, own)
+        if bad:
+            ok = False
+            print(f"feature pins: the {what} would compile these crates (and all above them) again; "
+                  "pin their features in crates/vw_workspace_hack/Cargo.toml (both tables):")
+            for u, before in sorted(bad, key=lambda x: name(x[0])):
+                print(f"  {name(u)} ({u['target']['name']}, {u['mode']}): {u['features']}, "
+                      f"earlier build: {before}")
+        else:
+            print(f"feature pins: the {what} reuses every unit the earlier build compiled ({len(later)} units)")
     return 0 if ok else 1
 
 
