@@ -556,10 +556,7 @@ impl TrainConfig {
 
     /// Parses TOML into a table (not yet a config); `origin` names it in errors.
     pub fn parse_table(text: &str, origin: &str) -> Result<toml::Table> {
-        toml::from_str(text).map_err(|e| RlError::ConfigParse {
-            origin: origin.into(),
-            message: e.to_string(),
-        })
+        toml::from_str(text).map_err(|e| parse_error(origin, &e))
     }
 
     /// Reads and validates a parsed config, an older layout read into today's
@@ -568,10 +565,7 @@ impl TrainConfig {
         upgrade_run_table(&mut table)?;
         let cfg: Self = table
             .try_into()
-            .map_err(|e: toml::de::Error| RlError::ConfigParse {
-                origin: origin.into(),
-                message: e.to_string(),
-            })?;
+            .map_err(|e: toml::de::Error| parse_error(origin, &e))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -589,5 +583,13 @@ impl TrainConfig {
             origin: "serialise".into(),
             message: e.to_string(),
         })
+    }
+}
+
+/// A config text or table that does not read (`origin` names it).
+fn parse_error(origin: &str, e: &toml::de::Error) -> RlError {
+    RlError::ConfigParse {
+        origin: origin.into(),
+        message: e.to_string(),
     }
 }
