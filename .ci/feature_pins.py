@@ -3,10 +3,11 @@
 
 Cargo compiles a crate again whenever its features, or those of anything below it, differ,
 and a build unifies features over the packages and targets it selects. After the default
-clippy pass and test build, `.ci/run` runs clippy with feature ros, the two test files
-that feature adds (rosrust's tree switches on more features of shared crates, and a
-`--test` selection leaves out the other crates' dev-dependencies), and the wheel's build
-(`python/` alone, dev profile). crates/vw_workspace_hack pins those features in every
+test build of all targets (clippy-driver compiles our crates in it), `.ci/run` runs the
+README's test command, the same build with feature ros, the two test files that feature
+adds (rosrust's tree switches on more features of shared crates, and a `--test` selection
+leaves out the other crates' dev-dependencies), and the wheel's build (`python/` alone,
+dev profile). crates/vw_workspace_hack pins those features in every
 build. This compares the builds' unit graphs (`cargo --unit-graph`, read without
 building; a nightly flag, hence RUSTC_BOOTSTRAP=1): a unit of a later build whose crate,
 target and mode the earlier build also compiles must be that very unit (same features,
@@ -25,8 +26,8 @@ ROS = ["--features", "vw_ros/ros,vw_cli/ros"]
 OWN = {"vw_ros", "vw_cli"}
 WHEEL_OWN = OWN | {"pyo3", "pyo3-ffi", "pyo3-build-config", "pyo3-macros", "pyo3-macros-backend",
                    "numpy", "vertiwheel-py"}
-CLIPPY = ["clippy", "--workspace", "--all-targets"]
 TEST = ["test", "--workspace", "--no-run"]
+TEST_ALL = [*TEST, "--all-targets"]
 ROS_TEST = [*TEST, *ROS, "--test", "messages", "--test", "ros_closed_loop"]
 WHEEL = ["build", "--manifest-path", "python/Cargo.toml", "--lib", "--features", "pyo3/extension-module"]
 
@@ -74,10 +75,12 @@ def recompiled(earlier, later, own):
 
 
 def main():
-    clippy, test = graph(CLIPPY), graph(TEST)
-    checks = [("clippy with feature ros", clippy, graph([*CLIPPY, *ROS]), OWN),
-              ("ros tests", test, graph(ROS_TEST), OWN),
-              ("wheel", test, graph(WHEEL), WHEEL_OWN)]
+    test_all = graph(TEST_ALL)
+    ros_all = graph([*TEST_ALL, *ROS])
+    checks = [("README's test command", test_all, graph(TEST), set()),
+              ("test build with feature ros", test_all, ros_all, OWN),
+              ("ros tests", ros_all, graph(ROS_TEST), set()),
+              ("wheel", test_all, graph(WHEEL), WHEEL_OWN)]
     ok = True
     for what, earlier, later, own in checks:
         bad = recompiled(earlier, later, own)
