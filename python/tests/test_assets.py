@@ -33,7 +33,7 @@ def test_installed_package_builds_scan_terrains_from_its_own_data(tmp_path: Path
 
 def test_bundled_policy_files_are_the_repository_policy() -> None:
     policies = [f"{d}/{f}" for d in ("policy", "policy_residual")
-                for f in ("config.toml", "manifest.json", "model.bpk")]
+                for f in ("config.toml", "resolved_config.toml", "manifest.json", "model.bpk")]
     for part in policies + ["swae/config.toml", "swae/encoder.toml", "swae/weights.bpk"]:
         repo_file = REPO / "assets" / part
         if not repo_file.is_file():

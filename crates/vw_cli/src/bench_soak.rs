@@ -119,11 +119,7 @@ pub fn run(args: &SoakArgs, assets: &Path) -> Result<()> {
     ensure!(args.steps > 0, "--steps must be > 0");
     ensure!(args.envs > 0, "--envs must be > 0");
     ensure!(args.sample_every > 0, "--sample-every must be > 0");
-    ensure!(
-        args.max_spread.is_finite() && args.max_spread >= 0.0,
-        "--max-spread must be finite and >= 0, got {}",
-        args.max_spread
-    );
+    vw_range::non_negative("--max-spread", args.max_spread)?;
     let blocks = args.steps.div_ceil(args.sample_every) as usize;
     ensure!(
         blocks > args.warmup_blocks,

@@ -97,6 +97,7 @@ pub fn run(args: &ReproduceArgs, assets: &Path) -> Result<()> {
     timing.terrain_s = t.elapsed().as_secs_f64();
 
     let train_args = TrainArgs {
+        command: None,
         config: args.config.clone(),
         learner: args.learner,
         out: train_dir.clone(),

@@ -3,16 +3,23 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use clap::Args;
+use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use vw_rl::{IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage, find_checkpoint};
+use vw_rl::{
+    IterationRecord, TrainConfig, Trainer, TrainerState, best_per_stage, documented_defaults,
+    find_checkpoint,
+};
 
 use vw_policy::Learner;
 use vw_viz::palette::{BLUE, GREEN, ORANGE, RED};
 use vw_viz::{ChartOptions, Curve, Panel, YAxis};
 
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct TrainArgs {
+    /// Without a subcommand, `vw train` trains.
+    #[command(subcommand)]
+    pub command: Option<TrainCommand>,
     /// Training config (TOML, see `vw_rl::TrainConfig`); default the documented defaults
     /// of `--learner`.
     #[arg(long, conflicts_with = "learner")]
@@ -37,6 +44,18 @@ pub struct TrainArgs {
     /// (`[experimental.adaptive_curriculum]`, its defaults unless the config sets them).
     #[arg(long)]
     pub curriculum: Option<String>,
+}
+
+/// What `vw train` does besides training.
+#[derive(Debug, Subcommand)]
+pub enum TrainCommand {
+    /// Print every key of a learner's defaults under the first sentence of its doc, as
+    /// TOML that reads back as those defaults (a run config sets only what it changes).
+    Config {
+        /// rl (the paper's end-to-end learner) or rl_residual.
+        #[arg(long, value_parser = parse_learner, default_value = "rl")]
+        learner: Learner,
+    },
 }
 
 /// A learner's name as the CLI takes it.
@@ -76,6 +95,10 @@ pub fn config_from(args: &TrainArgs) -> Result<TrainConfig> {
 }
 
 pub fn run(args: &TrainArgs, assets: &Path) -> Result<()> {
+    if let Some(TrainCommand::Config { learner }) = &args.command {
+        print!("{}", documented_defaults(*learner)?);
+        return Ok(());
+    }
     let trainer = if args.resume {
         if find_checkpoint(&args.out).is_none() {
             bail!(
@@ -101,7 +124,8 @@ pub fn run(args: &TrainArgs, assets: &Path) -> Result<()> {
 /// curves and the summary into `out`. Returns the final state's summary.
 pub fn train(mut trainer: Trainer, out: &Path) -> Result<Summary> {
     let config = trainer.config().clone();
-    std::fs::write(out.join("config.toml"), config.to_toml()?)
+    // The run's choices; the checkpoint keeps every key (`resolved_config.toml`).
+    std::fs::write(out.join("config.toml"), config.to_choices_toml()?)
         .with_context(|| format!("writing {}", out.join("config.toml").display()))?;
     let total = config.iterations() as u64;
     let done = trainer.state().iteration as u64;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use vw_rl::TrainConfig;
-use vw_rl::checkpoint::{CONFIG_FILE, read_manifest};
+use vw_rl::checkpoint::{CONFIG_FILE, MANIFEST_FILE, RESOLVED_CONFIG_FILE, VERSION, read_manifest};
 use vw_rl::migrate::upgrade_run_table;
 
 /// `vw upgrade`: run configs and checkpoints rewritten in today's layout.
@@ -31,28 +31,66 @@ pub fn upgrade(args: &UpgradeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Rewrites a run config (`.toml`) or the `config.toml` of a checkpoint / exported
-/// policy directory of an earlier layout in today's; returns the files it rewrote (none
-/// if they were current). A checkpoint's `manifest.json` is left as it is: loading reads
-/// its older trainer state (`vw_rl::migrate::upgrade_manifest_json`), and rewriting would
-/// re-print its numbers.
+/// Rewrites a run config (`.toml`) or a checkpoint / exported policy directory of an
+/// earlier layout in today's; returns the files it rewrote (none if they were current).
 fn upgrade_files(path: &Path) -> Result<Vec<PathBuf>> {
-    let file = if path.is_dir() {
-        read_manifest(path)?;
-        path.join(CONFIG_FILE)
-    } else if path.extension().is_some_and(|e| e == "toml") {
-        path.to_path_buf()
-    } else {
+    if path.is_dir() {
+        return upgrade_checkpoint(path);
+    }
+    if path.extension().is_none_or(|e| e != "toml") {
         bail!(
             "{} is neither a run config (.toml) nor a checkpoint directory",
             path.display()
         );
-    };
-    Ok(if upgrade_config_file(&file)? {
-        vec![file]
+    }
+    Ok(if upgrade_config_file(path)? {
+        vec![path.to_path_buf()]
     } else {
         Vec::new()
     })
+}
+
+/// A checkpoint of a format before [`VERSION`] in today's: its full config into
+/// `resolved_config.toml`, the manifest's `version` raised (only that line changes:
+/// loading reads the older trainer state, `vw_rl::migrate::upgrade_manifest_json`, and
+/// rewriting would re-print its numbers), then `config.toml` as the run's choices. In
+/// that order, every file a kill leaves behind loads as the same run.
+fn upgrade_checkpoint(dir: &Path) -> Result<Vec<PathBuf>> {
+    let (config, manifest) = read_manifest(dir)?;
+    if manifest.version == VERSION {
+        return Ok(Vec::new());
+    }
+    let resolved = dir.join(RESOLVED_CONFIG_FILE);
+    vw_files::write_atomic(&resolved, config.to_toml()?.as_bytes())?;
+    let manifest_path = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&manifest_path)
+        .with_context(|| format!("reading {}", manifest_path.display()))?;
+    let raised = raise_version(&text, manifest.version)
+        .with_context(|| format!("raising the version of {}", manifest_path.display()))?;
+    vw_files::write_atomic(&manifest_path, raised.as_bytes())?;
+    let choices = dir.join(CONFIG_FILE);
+    vw_files::write_atomic(&choices, config.to_choices_toml()?.as_bytes())?;
+    if read_manifest(dir)?.0 != config {
+        bail!(
+            "{}: the upgraded checkpoint reads differently",
+            dir.display()
+        );
+    }
+    Ok(vec![resolved, manifest_path, choices])
+}
+
+/// A manifest's text with its top-level `"version": <from>` set to [`VERSION`], all else
+/// byte for byte (checked: the JSON differs in that value alone).
+fn raise_version(text: &str, from: u32) -> Result<String> {
+    let old = format!("\"version\": {from}");
+    let new = format!("\"version\": {VERSION}");
+    let raised = text.replacen(&old, &new, 1);
+    let mut want: serde_json::Value = serde_json::from_str(text)?;
+    want["version"] = VERSION.into();
+    if serde_json::from_str::<serde_json::Value>(&raised)? != want {
+        bail!("its top-level `{old}` is not where this rewrite looks for it");
+    }
+    Ok(raised)
 }
 
 /// Rewrites one run config file in today's layout, keeping every other key, its order
@@ -101,5 +139,22 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("neither"), "{e}");
+    }
+
+    #[test]
+    fn raising_a_manifest_version_changes_that_value_alone() {
+        let text = "{\n  \"format\": \"vertiwheel-ppo\",\n  \"version\": 3,\n  \"state\": {\"x\": 1e-5}\n}";
+        let raised = raise_version(text, 3).unwrap();
+        assert_eq!(
+            raised,
+            text.replace("\"version\": 3", &format!("\"version\": {VERSION}"))
+        );
+        assert!(
+            raised.contains("1e-5"),
+            "numbers are not re-printed: {raised}"
+        );
+        // A manifest whose top-level version is not the one named is refused.
+        let nested = "{\"state\": {\"version\": 3}, \"version\": 2}";
+        assert!(raise_version(nested, 3).is_err());
     }
 }

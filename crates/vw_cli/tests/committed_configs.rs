@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 
 use vw_planners::PlannersConfig;
 use vw_policy::Agent;
-use vw_rl::TrainConfig;
-use vw_rl::checkpoint::read_manifest;
+use vw_rl::checkpoint::{CONFIG_FILE, VERSION, read_manifest};
 use vw_rl::migrate::upgrade_run_table;
+use vw_rl::{LEARNER_KEY, TrainConfig};
 use vw_sim::VehicleModel;
 use vw_swae::{FrozenEncoder, SwaeConfig};
 use vw_terrain::{ScanSet, TerrainPreset};
@@ -86,7 +86,10 @@ fn load(path: &Path) -> Result<&'static str, String> {
         PlannersConfig::from_toml(&text, &path.display().to_string()).map_err(|x| e(&x))?;
         return Ok("planner config");
     }
-    if table.contains_key("ppo") || table.contains_key("total_steps") {
+    if ["ppo", "total_steps", LEARNER_KEY]
+        .iter()
+        .any(|k| table.contains_key(*k))
+    {
         TrainConfig::from_toml(&text, &path.display().to_string()).map_err(|x| e(&x))?;
         let mut upgraded = table.clone();
         upgrade_run_table(&mut upgraded).map_err(|x| e(&x))?;
@@ -118,6 +121,8 @@ fn every_committed_config_loads_in_todays_layout() {
     );
 }
 
+/// ... and in today's format, its `config.toml` (the run's choices) saying what the full
+/// config it resumes from (`resolved_config.toml`) is.
 #[test]
 fn every_committed_checkpoint_loads_as_a_run_and_as_a_policy() {
     let manifests = committed("manifest.json");
@@ -125,7 +130,16 @@ fn every_committed_checkpoint_loads_as_a_run_and_as_a_policy() {
     let assets = root().join("assets");
     for m in manifests {
         let dir = m.parent().unwrap();
-        let (config, _) = read_manifest(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        let (config, manifest) =
+            read_manifest(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        assert_eq!(
+            manifest.version,
+            VERSION,
+            "{}: run `vw upgrade` on it",
+            dir.display()
+        );
+        let choices = TrainConfig::from_file(dir.join(CONFIG_FILE)).unwrap();
+        assert_eq!(choices, config, "{}", dir.display());
         let agent = Agent::load(dir, &assets).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
         assert_eq!(agent.uses_tilt(), config.experimental.tilt_input);
         assert_eq!(agent.action_prior(), config.ppo.action_prior);

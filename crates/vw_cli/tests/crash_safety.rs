@@ -196,7 +196,7 @@ fn short_run(dir: &Path) -> PathBuf {
 /// `after`. Without `unshare` or mount rights, a file size limit of 64 KiB (`ulimit -f`)
 /// stands in for the full disk. Returns vw's stderr and whether it succeeded.
 fn resume_on_a_full_disk(run: &Path, after: &Path) -> (String, bool) {
-    let cfg = run.join(CHECKPOINT_DIR).join("config.toml");
+    let cfg = run.join(CHECKPOINT_DIR).join("resolved_config.toml");
     let text = std::fs::read_to_string(&cfg).unwrap();
     assert!(text.contains("total_steps = 128"), "{text}");
     std::fs::write(&cfg, text.replace("total_steps = 128", "total_steps = 256")).unwrap();

@@ -19,7 +19,7 @@ pub const ENV_ID: &str = "RockCrawl-v0";
 
 /// Where the rugged end map of the curriculum comes from; the stage's weight `w` blends
 /// it from flat (paper eq. 1) whatever the source.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TerrainChoice {
     /// The generated boulder course (presets `stage1`..`stage4`).
@@ -59,7 +59,7 @@ pub enum TerrainChoice {
 
 /// Everything that defines an environment. Defaults: stage 1 of the generated course,
 /// the paper's task, reward and 15 s limit, the bundled V4W at 200 Hz physics / 10 Hz control.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Curriculum stage, 1-based (weights from `curriculum`). Default 1.
@@ -119,13 +119,7 @@ impl EnvConfig {
                 "must be between 1 and the number of curriculum stages",
             )
         })?;
-        if !(self.episode_seconds.is_finite() && self.episode_seconds > 0.0) {
-            return Err(EnvError::config(
-                "episode_seconds",
-                self.episode_seconds,
-                "must be finite and > 0",
-            ));
-        }
+        vw_range::positive("episode_seconds", self.episode_seconds)?;
         if let TerrainChoice::Variety(variety) = &self.terrain {
             variety.validate()?;
         }

@@ -32,7 +32,7 @@ pub enum EnvError {
     #[error("invalid env config `{field}` = {value}: {reason}")]
     InvalidConfig {
         /// Field name as in the TOML file.
-        field: &'static str,
+        field: String,
         /// Its value, printed.
         value: String,
         /// The rule it breaks.
@@ -70,6 +70,16 @@ pub enum EnvError {
 /// Shorthand for results of this crate.
 pub type Result<T> = std::result::Result<T, EnvError>;
 
+impl From<vw_range::RangeError> for EnvError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::InvalidConfig {
+            field: e.field,
+            value: e.value,
+            reason: e.rule.reason(),
+        }
+    }
+}
+
 impl EnvError {
     pub(crate) fn config(
         field: &'static str,
@@ -77,7 +87,7 @@ impl EnvError {
         reason: &'static str,
     ) -> Self {
         Self::InvalidConfig {
-            field,
+            field: field.into(),
             value: value.to_string(),
             reason,
         }

@@ -2,14 +2,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{EnvError, Result};
+use crate::error::Result;
 use crate::shaping::RewardShaping;
 #[cfg(doc)]
 use crate::shaping::TiltBasis;
 
 /// Reward weights. Defaults are the paper's Table II plus the original code's goal bonus
 /// and failure penalty.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
     /// `w1`: reward per metre of progress toward the goal. Default 50.
@@ -64,9 +64,7 @@ impl RewardConfig {
             ("failure_penalty", self.failure_penalty),
         ];
         for (name, v) in fields {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(EnvError::config(name, v, "must be finite and >= 0"));
-            }
+            vw_range::non_negative(name, v)?;
         }
         Ok(())
     }

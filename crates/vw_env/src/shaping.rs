@@ -6,11 +6,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{EnvError, Result};
+use crate::error::Result;
 use crate::reward::StepOutcome;
 
 /// Weights of the extra reward terms. Defaults: all 0 (the paper's reward).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, documented::DocumentedFields,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardShaping {
     /// Penalty per radian of `|roll| + |pitch|`, at any angle, charged per `tilt_basis`.
@@ -85,9 +87,7 @@ impl RewardShaping {
                 self.tilt_rate_weight,
             ),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(EnvError::config(name, v, "must be finite and >= 0"));
-            }
+            vw_range::non_negative(name, v)?;
         }
         Ok(())
     }

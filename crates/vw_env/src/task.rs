@@ -7,7 +7,7 @@ use vw_terrain::{Heightmap, Pose2};
 use crate::error::{EnvError, Result};
 
 /// How start/goal pairs are drawn. Lengths in metres, angles in degrees.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct TaskConfig {
     /// Straight-line start-to-goal distance range (m). Default `[2.0, 3.0]` (the paper).
@@ -89,18 +89,14 @@ impl TaskConfig {
             ("footprint", self.footprint[0].min(self.footprint[1])),
         ];
         for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(EnvError::config(name, v, "must be finite and > 0"));
-            }
+            vw_range::positive(name, v)?;
         }
         for (name, v) in [
             ("heading_noise_deg", self.heading_noise_deg),
             ("edge_margin", self.edge_margin),
             ("exclusion_margin", self.exclusion_margin),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(EnvError::config(name, v, "must be finite and >= 0"));
-            }
+            vw_range::non_negative(name, v)?;
         }
         if self.max_attempts == 0 {
             return Err(EnvError::config("max_attempts", 0, "must be > 0"));

@@ -69,13 +69,7 @@ impl VarietyConfig {
     /// Checks every field; a held-out scan is an error.
     pub fn validate(&self) -> Result<()> {
         let f = self.generated_fraction;
-        if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
-            return Err(EnvError::config(
-                "terrain.generated_fraction",
-                f,
-                "must be in [0, 1]",
-            ));
-        }
+        vw_range::unit("terrain.generated_fraction", f)?;
         if !(1..=MAX_POOL).contains(&self.pool) {
             return Err(EnvError::config(
                 "terrain.pool",
@@ -284,11 +278,7 @@ impl MapStream {
 }
 
 fn check_weight(w: f32) -> Result<()> {
-    if w.is_finite() && (0.0..=1.0).contains(&w) {
-        Ok(())
-    } else {
-        Err(EnvError::config("weight", w, "must be in [0, 1]"))
-    }
+    Ok(vw_range::unit("weight", w)?)
 }
 
 /// A 64-bit mix of two values (splitmix64's finaliser), for deriving seeds.

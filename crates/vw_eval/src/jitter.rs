@@ -47,12 +47,10 @@ impl StartJitter {
             ("start_jitter.position_m", self.position_m),
             ("start_jitter.yaw_deg", self.yaw_deg),
         ] {
-            if !v.is_finite() || v < 0.0 {
-                return Err(EvalError::InvalidConfig {
-                    field,
-                    reason: format!("must be finite and >= 0, got {v}"),
-                });
-            }
+            vw_range::non_negative(field, v).map_err(|e| EvalError::InvalidConfig {
+                field,
+                reason: format!("{}, got {}", e.rule, e.value),
+            })?;
         }
         Ok(())
     }

@@ -57,13 +57,9 @@ struct RunEnv {
 /// The environment settings (crop, vehicle, control period) of the policy in `dir`: its
 /// run config's `[env]` table, the defaults where it has none.
 pub fn policy_env(dir: &Path) -> Result<EnvConfig> {
-    let path = dir.join(vw_policy::policy_dir::CONFIG_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| ExportError::io("reading", &path, e))?;
-    // The run config also holds the trainer's tables; only `[env]` is read here.
-    let table: toml::Table = toml::from_str(&text).map_err(|e| ExportError::BadParams {
-        path: path.clone(),
-        reason: e.to_string(),
-    })?;
+    // The full run config (`resolved_config.toml`, or `config.toml` before version 4)
+    // also holds the trainer's tables; only `[env]` is read here.
+    let (path, table) = vw_policy::policy_dir::read_run_table(dir)?;
     let env = table.get("env").cloned().map(|e| {
         let mut t = toml::Table::new();
         t.insert("env".into(), e);

@@ -37,7 +37,7 @@ fn edit(path: &Path, f: impl FnOnce(String) -> String) {
 fn a_residual_policy_is_refused_with_the_reason() {
     let root = tempfile::tempdir().unwrap();
     let dir = damaged(root.path(), |d| {
-        edit(&d.join("config.toml"), |t| {
+        edit(&d.join("resolved_config.toml"), |t| {
             // A residual policy has the symmetric speed its prior needs.
             t.replace(
                 "action_prior = \"none\"",
@@ -102,9 +102,11 @@ fn a_policy_of_another_encoder_is_refused() {
 #[test]
 fn a_config_that_does_not_parse_is_named() {
     let err = export_error(|d| {
-        edit(&d.join("config.toml"), |t| t.replace("[ppo]", "[ppo"));
+        edit(&d.join("resolved_config.toml"), |t| {
+            t.replace("[ppo]", "[ppo")
+        });
     });
-    assert!(err.contains("config.toml"), "{err}");
+    assert!(err.contains("resolved_config.toml"), "{err}");
 }
 
 /// A graph that fails the parity check is not written, and what an earlier export left

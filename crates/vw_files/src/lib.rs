@@ -1,9 +1,12 @@
 //! What every crate that saves a file shares: [`write_atomic`], so that a crash or a full
 //! disk never leaves half a file under the final name, and [`fnv1a64`], the checksum the
-//! manifests of checkpoints, encoders and exported policies record for their weights.
+//! manifests of checkpoints, encoders and exported policies record for their weights;
+//! [`toml_table`], how config files are written as their choices over a set of defaults.
 
 use std::io;
 use std::path::{Path, PathBuf};
+
+pub mod toml_table;
 
 /// A failed [`write_atomic`]: what it was doing, on which path, and the OS error.
 #[derive(Debug, thiserror::Error)]

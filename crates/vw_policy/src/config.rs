@@ -67,13 +67,7 @@ impl PolicyConfig {
                 "must be symmetric with an action prior (the prior's action is added in policy units)",
             ));
         }
-        if !(self.obs_clip.is_finite() && self.obs_clip > 0.0) {
-            return Err(AgentError::config(
-                "ppo.obs_clip",
-                self.obs_clip,
-                "must be finite and > 0",
-            ));
-        }
+        vw_range::positive("ppo.obs_clip", self.obs_clip)?;
         if !self.init_log_std.is_finite() {
             return Err(AgentError::config(
                 "ppo.init_log_std",

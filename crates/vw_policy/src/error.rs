@@ -63,6 +63,12 @@ pub enum AgentError {
     },
 }
 
+impl From<vw_range::RangeError> for AgentError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::config(&e.field, e.value, e.rule.reason())
+    }
+}
+
 impl AgentError {
     /// An [`AgentError::Config`] error.
     pub fn config(field: &str, value: impl std::fmt::Display, reason: &str) -> Self {

@@ -1,8 +1,12 @@
 //! Reading the policy out of a training checkpoint or an exported policy directory.
 //!
 //! Layout of the directory (the trainer, `vw_rl::checkpoint`, writes it):
-//! - `config.toml`: the run's config; its `seed`, `encoder` and the [`PolicyConfig`]
-//!   fields of `[ppo]` are read here, the rest belongs to the trainer;
+//! - `config.toml`: the run's choices, for people: its learner and the keys that differ
+//!   from that learner's defaults (before version 4: every key; then it is what is read);
+//! - `resolved_config.toml` (version 4 on): the run config with every key, what the
+//!   loaders read ([`read_run_table`]), so that a change of defaults never changes a
+//!   trained run; its `seed`, `encoder` and the [`PolicyConfig`] fields of `[ppo]` are
+//!   read here, the rest belongs to the trainer;
 //! - `manifest.json`: format, sizes and checksums of the weight files, the encoder's
 //!   fingerprint, and the trainer's state, of which the observation statistics
 //!   (`state.obs_rms`) are read here;
@@ -22,8 +26,10 @@ use crate::error::{AgentError, Result};
 use crate::network::ActorCritic;
 use crate::normalizer::RunningMeanStd;
 
-/// The run config.
+/// The run's choices (every key before version 4).
 pub const CONFIG_FILE: &str = "config.toml";
+/// The run config with every key (version 4 on).
+pub const RESOLVED_CONFIG_FILE: &str = "resolved_config.toml";
 /// Manifest and trainer state.
 pub const MANIFEST_FILE: &str = "manifest.json";
 /// Network weights.
@@ -35,7 +41,45 @@ pub const FORMAT: &str = "vertiwheel-ppo";
 /// Manifest version this build writes. Version 1 (before `ppo.prior_input`) is read
 /// too, with `prior_input` false: its networks never saw the prior's action. Versions 1
 /// and 2 (before `ppo.speed_output`) read as `symmetric`, the layout they were trained with.
-pub const VERSION: u32 = 3;
+/// Versions before 4 keep every key in `config.toml` and have no `resolved_config.toml`.
+pub const VERSION: u32 = 4;
+
+/// The file a checkpoint of format `version` keeps its full run config in.
+pub fn run_config_file(version: u32) -> &'static str {
+    if version >= 4 {
+        RESOLVED_CONFIG_FILE
+    } else {
+        CONFIG_FILE
+    }
+}
+
+/// The full run config of a checkpoint of format `version` in `dir`, parsed, with what
+/// its version did not write filled in ([`upgrade_checkpoint_config`]), and the file it
+/// was read from.
+pub fn run_table(dir: &Path, version: u32) -> Result<(PathBuf, toml::Table)> {
+    let path = dir.join(run_config_file(version));
+    let text = std::fs::read_to_string(&path).map_err(|e| AgentError::io("reading", &path, e))?;
+    let mut table: toml::Table =
+        toml::from_str(&text).map_err(|e| AgentError::bad_checkpoint(&path, e.to_string()))?;
+    upgrade_checkpoint_config(version, &mut table);
+    Ok((path, table))
+}
+
+/// [`run_table`] of the checkpoint or exported policy in `dir`, its version read from
+/// the manifest (for readers that need only the config, such as the exporter's `[env]`).
+pub fn read_run_table(dir: &Path) -> Result<(PathBuf, toml::Table)> {
+    #[derive(Deserialize)]
+    struct Version {
+        version: u32,
+    }
+    let manifest_path = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&manifest_path)
+        .map_err(|e| AgentError::io("reading", &manifest_path, e))?;
+    let m: Version = serde_json::from_str(&text)
+        .map_err(|e| AgentError::bad_checkpoint(&manifest_path, e.to_string()))?;
+    check_version(&manifest_path, m.version)?;
+    run_table(dir, m.version)
+}
 
 /// Size and checksum of one binary file.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -89,6 +133,18 @@ impl FileSum {
     }
 }
 
+/// A manifest version this build reads (`path` names the manifest in errors).
+fn check_version(path: &Path, version: u32) -> Result<()> {
+    if (1..=VERSION).contains(&version) {
+        Ok(())
+    } else {
+        Err(AgentError::bad_checkpoint(
+            path,
+            format!("version {version}, this build reads 1 to {VERSION}"),
+        ))
+    }
+}
+
 /// Checks a manifest's format tag, version and observation statistics (`path` names the
 /// manifest in errors).
 pub fn check_manifest(
@@ -104,12 +160,7 @@ pub fn check_manifest(
             format!("format `{format}`, expected `{FORMAT}`"),
         ));
     }
-    if !(1..=VERSION).contains(&version) {
-        return Err(AgentError::bad_checkpoint(
-            path,
-            format!("version {version}, this build reads 1 to {VERSION}"),
-        ));
-    }
+    check_version(path, version)?;
     if !obs_rms.is_finite() {
         return Err(AgentError::bad_checkpoint(
             path,
@@ -294,12 +345,8 @@ pub fn load_policy_checkpoint(dir: &Path, device: &Device) -> Result<PolicyCheck
             ),
         ));
     }
-    let config_path = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&config_path)
-        .map_err(|e| AgentError::io("reading", &config_path, e))?;
+    let (config_path, table) = run_table(dir, m.version)?;
     let bad = |e: toml::de::Error| AgentError::bad_checkpoint(&config_path, e.to_string());
-    let mut table: toml::Table = toml::from_str(&text).map_err(bad)?;
-    upgrade_checkpoint_config(m.version, &mut table);
     let run: RunView = table.try_into().map_err(bad)?;
     let config = run
         .policy()

@@ -3,7 +3,8 @@
 //! replaced atomically.
 //!
 //! Layout of `<run>/checkpoint/`:
-//! - `config.toml`: the [`TrainConfig`];
+//! - `config.toml`: the run's choices ([`TrainConfig::to_choices_toml`]), for people;
+//! - `resolved_config.toml`: the [`TrainConfig`] with every key, what a resume reads;
 //! - `manifest.json`: format, sizes and checksums of the weight files, the encoder's
 //!   fingerprint, and the [`TrainerState`];
 //! - `model.bpk`: actor-critic weights (burnpack);
@@ -21,9 +22,10 @@ use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
 use vw_policy::ActorCritic;
 pub use vw_policy::policy_dir::{
-    CONFIG_FILE, FORMAT, FileSum, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE, VERSION,
+    CONFIG_FILE, FORMAT, FileSum, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE, RESOLVED_CONFIG_FILE,
+    VERSION,
 };
-use vw_policy::policy_dir::{check_manifest, load_network, upgrade_checkpoint_config};
+use vw_policy::policy_dir::{check_manifest, load_network, run_table};
 
 use crate::config::TrainConfig;
 use crate::error::{Result, RlError};
@@ -123,7 +125,11 @@ pub fn save_checkpoint(
     let text = serde_json::to_string_pretty(&manifest)
         .map_err(|e| serialise("manifest", e.to_string()))?;
     write(&tmp.join(MANIFEST_FILE), text.as_bytes())?;
-    write(&tmp.join(CONFIG_FILE), config.to_toml()?.as_bytes())?;
+    write(
+        &tmp.join(RESOLVED_CONFIG_FILE),
+        config.to_toml()?.as_bytes(),
+    )?;
+    write(&tmp.join(CONFIG_FILE), config.to_choices_toml()?.as_bytes())?;
 
     if dir.exists() {
         if old.exists() {
@@ -174,16 +180,9 @@ pub fn read_manifest(dir: &Path) -> Result<(TrainConfig, Manifest)> {
             ),
         ));
     }
-    let config_path = dir.join(CONFIG_FILE);
-    let origin = config_path.display().to_string();
-    // A config written before a field existed reads as what it was trained with.
-    let config = std::fs::read_to_string(&config_path)
-        .map_err(|e| RlError::io("reading", &config_path, e))
-        .and_then(|text| TrainConfig::parse_table(&text, &origin))
-        .and_then(|mut table| {
-            upgrade_checkpoint_config(manifest.version, &mut table);
-            TrainConfig::from_table(table, &origin)
-        })
+    // The full config; one written before a field existed reads as what it was trained with.
+    let (config_path, table) = run_table(dir, manifest.version)?;
+    let config = TrainConfig::from_table(table, &config_path.display().to_string())
         .map_err(|e| RlError::bad_checkpoint(&config_path, e.to_string()))?;
     Ok((config, manifest))
 }

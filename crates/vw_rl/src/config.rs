@@ -2,21 +2,27 @@
 //! each checkpoint. Defaults follow cleanrl's `ppo_continuous_action.py` except where a doc
 //! line says why not.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use vw_env::EnvConfig;
 
 use crate::error::{Result, RlError};
 use crate::experimental::ExperimentalConfig;
-use crate::migrate::upgrade_run_table;
 use vw_policy::{ActionMap, ActionPrior, Learner, PolicyConfig, SpeedOutput};
+use vw_range::{non_negative, positive, unit};
+
+mod key_docs;
+mod toml_file;
+
+pub use key_docs::documented_defaults;
+pub use toml_file::LEARNER_KEY;
 
 /// Most samples per rollout (`num_envs * num_steps`): far beyond any run on one machine,
 /// and the product cannot overflow.
 pub const MAX_BATCH: usize = 1 << 24;
 /// PPO hyper-parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
     /// Adam learning rate at the start. Default 3e-4 (cleanrl).
@@ -189,35 +195,15 @@ impl PpoConfig {
 
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(RlError::config(name, v, "must be finite and > 0"))
-            }
-        };
-        let unit = |name: &str, v: f32| {
-            if v.is_finite() && (0.0..=1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(RlError::config(name, v, "must be in [0, 1]"))
-            }
-        };
-        pos("ppo.learning_rate", self.learning_rate)?;
-        pos("ppo.adam_eps", f64::from(self.adam_eps))?;
-        pos("ppo.clip_coef", f64::from(self.clip_coef))?;
-        pos("ppo.max_grad_norm", f64::from(self.max_grad_norm))?;
-        pos("ppo.reward_clip", f64::from(self.reward_clip))?;
+        positive("ppo.learning_rate", self.learning_rate)?;
+        positive("ppo.adam_eps", self.adam_eps)?;
+        positive("ppo.clip_coef", self.clip_coef)?;
+        positive("ppo.max_grad_norm", self.max_grad_norm)?;
+        positive("ppo.reward_clip", self.reward_clip)?;
         unit("ppo.gamma", self.gamma)?;
         unit("ppo.gae_lambda", self.gae_lambda)?;
-        for (name, v) in [
-            ("ppo.ent_coef", self.ent_coef),
-            ("ppo.vf_coef", self.vf_coef),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(RlError::config(name, v, "must be finite and >= 0"));
-            }
-        }
+        non_negative("ppo.ent_coef", self.ent_coef)?;
+        non_negative("ppo.vf_coef", self.vf_coef)?;
         if !(self.min_log_std.is_finite() && self.min_log_std <= self.init_log_std) {
             return Err(RlError::config(
                 "ppo.min_log_std",
@@ -234,7 +220,7 @@ impl PpoConfig {
         }
         self.policy(false).validate()?;
         if let Some(kl) = self.target_kl {
-            pos("ppo.target_kl", f64::from(kl))?;
+            positive("ppo.target_kl", kl)?;
         }
         for (name, v) in [
             ("ppo.num_envs", self.num_envs),
@@ -271,7 +257,7 @@ impl PpoConfig {
 /// The paper's difficulty curriculum: fixed stages, promoted when the recent success rate
 /// passes the stage's threshold (the adaptive alternative is
 /// [`ExperimentalConfig::adaptive_curriculum`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct CurriculumConfig {
     /// Episodes of the current level the success rate is measured over. Default 50 (the
@@ -317,13 +303,6 @@ impl CurriculumConfig {
                 "needs one threshold per stage except the last",
             ));
         }
-        let unit = |name: &str, v: f32| {
-            if v.is_finite() && (0.0..=1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(RlError::config(name, v, "must be in [0, 1]"))
-            }
-        };
         for &t in &self.thresholds {
             unit("curriculum.thresholds", t)?;
         }
@@ -345,7 +324,7 @@ impl CurriculumConfig {
 /// `rl_residual`, the optimistic planner without one). Not in the paper, which trains from
 /// scratch; a run with no prior and a warm start is neither learner, since a planner
 /// taught it. `samples = 0` (the default) is the paper's from-scratch training.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct WarmStartConfig {
     /// Teacher samples, collected with the environments spread over every stage.
@@ -379,20 +358,8 @@ impl Default for WarmStartConfig {
 impl WarmStartConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        if !(self.action_noise.is_finite() && self.action_noise >= 0.0) {
-            return Err(RlError::config(
-                "warm_start.action_noise",
-                self.action_noise,
-                "must be finite and >= 0",
-            ));
-        }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(RlError::config(
-                "warm_start.learning_rate",
-                self.learning_rate,
-                "must be finite and > 0",
-            ));
-        }
+        non_negative("warm_start.action_noise", self.action_noise)?;
+        positive("warm_start.learning_rate", self.learning_rate)?;
         if self.samples > 0 && (self.epochs == 0 || self.minibatch < 2) {
             return Err(RlError::config(
                 "warm_start",
@@ -406,7 +373,7 @@ impl WarmStartConfig {
 
 /// Periodic validation of the deterministic policy on held-out tasks; the best one is
 /// kept as the run's policy (`<run>/best/`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct ValidationConfig {
     /// Validate every this many iterations (0 = never; the last checkpoint is the policy).
@@ -431,7 +398,7 @@ impl Default for ValidationConfig {
 }
 
 /// A whole training run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     /// Seed of the network initialisation, the action noise, the minibatch order and the
@@ -546,50 +513,5 @@ impl TrainConfig {
     /// Iterations (rollout + update) of the run.
     pub fn iterations(&self) -> usize {
         (self.total_steps / self.ppo.batch_size() as u64) as usize
-    }
-
-    /// Parses and validates TOML, an older layout read into today's
-    /// ([`upgrade_run_table`]); `origin` names it in errors.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
-        Self::from_table(Self::parse_table(text, origin)?, origin)
-    }
-
-    /// Parses TOML into a table (not yet a config); `origin` names it in errors.
-    pub fn parse_table(text: &str, origin: &str) -> Result<toml::Table> {
-        toml::from_str(text).map_err(|e| parse_error(origin, &e))
-    }
-
-    /// Reads and validates a parsed config, an older layout read into today's
-    /// ([`upgrade_run_table`]); `origin` names it in errors.
-    pub fn from_table(mut table: toml::Table, origin: &str) -> Result<Self> {
-        upgrade_run_table(&mut table)?;
-        let cfg: Self = table
-            .try_into()
-            .map_err(|e: toml::de::Error| parse_error(origin, &e))?;
-        cfg.validate()?;
-        Ok(cfg)
-    }
-
-    /// Reads a TOML file.
-    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| RlError::io("reading", path, e))?;
-        Self::from_toml(&text, &path.display().to_string())
-    }
-
-    /// The config as TOML.
-    pub fn to_toml(&self) -> Result<String> {
-        toml::to_string_pretty(self).map_err(|e| RlError::ConfigParse {
-            origin: "serialise".into(),
-            message: e.to_string(),
-        })
-    }
-}
-
-/// A config text or table that does not read (`origin` names it).
-fn parse_error(origin: &str, e: &toml::de::Error) -> RlError {
-    RlError::ConfigParse {
-        origin: origin.into(),
-        message: e.to_string(),
     }
 }

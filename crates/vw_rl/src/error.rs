@@ -79,6 +79,16 @@ pub enum RlError {
     InvalidInput(String),
 }
 
+impl From<vw_range::RangeError> for RlError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::Config {
+            field: e.field,
+            value: e.value,
+            reason: e.rule.reason().into(),
+        }
+    }
+}
+
 impl RlError {
     /// A [`RlError::Config`] error.
     pub fn config(field: &str, value: impl std::fmt::Display, reason: &str) -> Self {

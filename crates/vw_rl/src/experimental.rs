@@ -24,10 +24,14 @@
 use serde::{Deserialize, Serialize};
 use vw_env::RewardShaping;
 
+use vw_range::{positive, unit};
+
 use crate::error::{Result, RlError};
 
 /// The `[experimental]` table. Default: every option off (the paper's setting).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, PartialEq, Default, Serialize, Deserialize, documented::DocumentedFields,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExperimentalConfig {
     /// The actor and critic also see the chassis roll and pitch (rad, 2 values at the end
@@ -50,7 +54,7 @@ pub struct ExperimentalConfig {
 
 /// The adaptive curriculum's parameters (it shares `[curriculum]`'s `window` and
 /// `replay_fraction`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct AdaptiveCurriculum {
     /// The first weight. Default 0.25 (stage 1).
@@ -77,28 +81,11 @@ impl Default for AdaptiveCurriculum {
 impl AdaptiveCurriculum {
     /// Checks every field (names as in the run's TOML).
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [
-            ("experimental.adaptive_curriculum.start", self.start),
-            (
-                "experimental.adaptive_curriculum.raise_above",
-                self.raise_above,
-            ),
-            (
-                "experimental.adaptive_curriculum.lower_below",
-                self.lower_below,
-            ),
-        ] {
-            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-                return Err(RlError::config(name, v, "must be in [0, 1]"));
-            }
-        }
-        if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(RlError::config(
-                "experimental.adaptive_curriculum.step",
-                self.step,
-                "must be finite and > 0",
-            ));
-        }
+        let at = |k: &str| format!("experimental.adaptive_curriculum.{k}");
+        unit(&at("start"), self.start)?;
+        unit(&at("raise_above"), self.raise_above)?;
+        unit(&at("lower_below"), self.lower_below)?;
+        positive(&at("step"), self.step)?;
         if self.lower_below > self.raise_above {
             return Err(RlError::config(
                 "experimental.adaptive_curriculum.lower_below",

@@ -45,7 +45,10 @@ pub mod checkpoint;
 pub mod trainer;
 
 pub use checkpoint::{CHECKPOINT_DIR, Checkpoint, find_checkpoint, load_checkpoint};
-pub use config::{CurriculumConfig, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig};
+pub use config::{
+    CurriculumConfig, LEARNER_KEY, PpoConfig, TrainConfig, ValidationConfig, WarmStartConfig,
+    documented_defaults,
+};
 pub use curriculum::CurriculumState;
 pub use error::{HookError, Result, RlError};
 pub use experimental::{AdaptiveCurriculum, ExperimentalConfig};

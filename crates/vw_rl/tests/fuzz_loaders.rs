@@ -16,10 +16,11 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use vw_fuzz::Fuzz;
-use vw_rl::checkpoint::{CONFIG_FILE, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE};
+use vw_rl::checkpoint::{CONFIG_FILE, MANIFEST_FILE, MODEL_FILE, OPTIM_FILE, RESOLVED_CONFIG_FILE};
 use vw_rl::{PpoConfig, TrainConfig, Trainer, ValidationConfig, WarmStartConfig};
 
-const FILES: [&str; 4] = [MANIFEST_FILE, CONFIG_FILE, MODEL_FILE, OPTIM_FILE];
+/// The files the loaders read (`config.toml`, the run's choices, is not read back).
+const FILES: [&str; 4] = [MANIFEST_FILE, RESOLVED_CONFIG_FILE, MODEL_FILE, OPTIM_FILE];
 
 /// One iteration of 2 envs x 16 steps with a small network: a complete checkpoint,
 /// optimiser state included, in about a second.
@@ -135,6 +136,7 @@ fn fuzz_train_config() {
     let mut seeds = vec![
         TrainConfig::default().to_toml().unwrap().into_bytes(),
         tiny().to_toml().unwrap().into_bytes(),
+        tiny().to_choices_toml().unwrap().into_bytes(),
     ];
     let bundled = vw_policy::Learner::RlResidual
         .bundled_dir(&vw_terrain::asset_dir())
@@ -149,7 +151,8 @@ fn fuzz_train_config() {
                 cfg.ppo.batch_size(),
                 cfg.ppo.minibatch_size(),
             );
-            cfg.to_toml().map(|_| ())
+            cfg.to_toml()?;
+            cfg.to_choices_toml().map(|_| ())
         });
 }
 

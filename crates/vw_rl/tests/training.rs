@@ -449,8 +449,9 @@ fn untrained_residual_agent_is_the_optimistic_planner() {
     }
 }
 
-/// Rewrites the checkpoint in `ck_dir` as an older build wrote it: manifest `version`, and
-/// no `key` line in its config. Returns the old manifest text.
+/// Rewrites the checkpoint in `ck_dir` as an older build wrote it: manifest `version`,
+/// every key in `config.toml` (no `resolved_config.toml`, before version 4) but no `key`
+/// line. Returns the old manifest text.
 fn downgrade(ck_dir: &std::path::Path, version: u32, key: &str) -> String {
     let manifest_path = ck_dir.join(MANIFEST_FILE);
     let manifest = std::fs::read_to_string(&manifest_path).unwrap();
@@ -461,8 +462,10 @@ fn downgrade(ck_dir: &std::path::Path, version: u32, key: &str) -> String {
     );
     assert_ne!(old_manifest, manifest, "the manifest names its version");
     std::fs::write(&manifest_path, &old_manifest).unwrap();
-    let config_path = ck_dir.join("config.toml");
-    let toml = std::fs::read_to_string(&config_path).unwrap();
+    let resolved = ck_dir.join(vw_rl::checkpoint::RESOLVED_CONFIG_FILE);
+    let toml = std::fs::read_to_string(&resolved).unwrap();
+    std::fs::remove_file(&resolved).unwrap();
+    let config_path = ck_dir.join(vw_rl::checkpoint::CONFIG_FILE);
     let old: String = toml
         .lines()
         .filter(|l| !l.starts_with(key))

@@ -40,7 +40,7 @@ impl std::str::FromStr for SimProfile {
 ///
 /// In TOML, `profile` picks the defaults the other keys override (`profile =
 /// "reference"` alone is the reference model); tables merge key by key.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(remote = "Self", default, deny_unknown_fields)]
 pub struct SimConfig {
     /// The defaults this config started from; default [`SimProfile::Reference`].
@@ -104,20 +104,8 @@ impl<'de> Deserialize<'de> for SimConfig {
         };
         let base = Self::profile(profile);
         let mut merged = toml::Table::try_from(base).map_err(D::Error::custom)?;
-        merge(&mut merged, given);
+        vw_files::toml_table::merge(&mut merged, given);
         SimConfig::deserialize(toml::Value::Table(merged)).map_err(D::Error::custom)
-    }
-}
-
-/// `over`'s keys replace `base`'s, tables merged recursively.
-fn merge(base: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
     }
 }
 
@@ -173,10 +161,10 @@ impl SimConfig {
     }
 }
 
-fn bad_config(field: &str, value: f64, reason: &str) -> SimError {
+fn bad_config(field: &str, value: impl std::fmt::Display, reason: &str) -> SimError {
     SimError::InvalidConfig {
         field: field.to_string(),
-        value,
+        value: value.to_string(),
         reason: reason.to_string(),
     }
 }
@@ -263,44 +251,14 @@ impl SimConfig {
                 "must be in (0, 0.1] m",
             ));
         }
-        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
-            return Err(bad_config(
-                "gravity",
-                f64::from(self.gravity),
-                "must be finite and >= 0",
-            ));
-        }
-        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
-            return Err(bad_config(
-                "settle_time",
-                f64::from(self.settle_time),
-                "must be >= 0",
-            ));
-        }
-        if !(self.spawn_clearance.is_finite() && self.spawn_clearance >= 0.0) {
-            return Err(bad_config(
-                "spawn_clearance",
-                f64::from(self.spawn_clearance),
-                "must be >= 0",
-            ));
-        }
-        if !(self.flip_tilt_deg.is_finite() && self.flip_tilt_deg > 0.0) {
-            return Err(bad_config(
-                "flip_tilt_deg",
-                f64::from(self.flip_tilt_deg),
-                "must be > 0",
-            ));
-        }
+        vw_range::non_negative("gravity", self.gravity)?;
+        vw_range::non_negative("settle_time", self.settle_time)?;
+        vw_range::non_negative("spawn_clearance", self.spawn_clearance)?;
+        vw_range::positive("flip_tilt_deg", self.flip_tilt_deg)?;
         let f = &self.fault;
-        for (name, v) in [
-            ("fault.max_linear_speed", f.max_linear_speed),
-            ("fault.max_angular_speed", f.max_angular_speed),
-            ("fault.max_position", f.max_position),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad_config(name, f64::from(v), "must be finite and > 0"));
-            }
-        }
+        vw_range::positive("fault.max_linear_speed", f.max_linear_speed)?;
+        vw_range::positive("fault.max_angular_speed", f.max_angular_speed)?;
+        vw_range::positive("fault.max_position", f.max_position)?;
         Ok(())
     }
 }

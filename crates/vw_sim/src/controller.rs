@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 /// Speed PID gains. The output is a wheel rim speed (m/s): feed-forward of the desired
 /// speed plus the PID correction on the measured speed along the heading, saturated at the
 /// vehicle's top speed; the wheel velocity motors (torque-limited) then track it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct SpeedPidConfig {
     /// Proportional gain (m/s per m/s of error); default 1.0.
@@ -34,7 +34,9 @@ impl Default for SpeedPidConfig {
 }
 
 /// Low-level controller settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default, documented::DocumentedFields,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
     /// Speed PID gains.

@@ -43,8 +43,8 @@ pub enum SimError {
     InvalidConfig {
         /// Field name, e.g. `physics_dt`.
         field: String,
-        /// The offending value.
-        value: f64,
+        /// The offending value, printed.
+        value: String,
         /// What it must be.
         reason: String,
     },
@@ -87,4 +87,14 @@ pub enum SimError {
     /// The physics state blew up; the episode is over (see [`SimFault`]).
     #[error("physics fault: {0}")]
     Fault(SimFault),
+}
+
+impl From<vw_range::RangeError> for SimError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::InvalidConfig {
+            field: e.field,
+            value: e.value,
+            reason: e.rule.reason().into(),
+        }
+    }
 }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Limits beyond which the state counts as exploded.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct FaultConfig {
     /// Largest plausible body speed (m/s); default 50 (25x the top speed; a vehicle that

@@ -48,7 +48,7 @@ impl std::str::FromStr for TerrainShape {
 }
 
 /// How the terrain collides.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct TerrainColliderConfig {
     /// Representation; default [`TerrainShape::TriMesh`].
@@ -103,24 +103,12 @@ impl Default for TerrainColliderConfig {
 impl TerrainColliderConfig {
     /// Builds the collider for `map` (z up, the map's x/y in world metres).
     pub fn build(&self, map: &Heightmap) -> Result<Collider> {
-        if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(SimError::InvalidConfig {
-                field: "terrain.friction".into(),
-                value: f64::from(self.friction),
-                reason: "must be finite and >= 0".into(),
-            });
-        }
-        if !(self.restitution.is_finite() && (0.0..=1.0).contains(&self.restitution)) {
-            return Err(SimError::InvalidConfig {
-                field: "terrain.restitution".into(),
-                value: f64::from(self.restitution),
-                reason: "must be in [0, 1]".into(),
-            });
-        }
+        vw_range::non_negative("terrain.friction", self.friction)?;
+        vw_range::unit("terrain.restitution", self.restitution)?;
         if self.shape == TerrainShape::Surface && self.chassis_cell_size.is_none() {
             return Err(SimError::InvalidConfig {
                 field: "terrain.chassis_cell_size".into(),
-                value: f64::NAN,
+                value: "unset".into(),
                 reason: "must be set with shape = \"surface\" (the chassis box collides with a mesh copy)".into(),
             });
         }
@@ -185,13 +173,7 @@ fn resample(map: &Heightmap, cell: Option<f32>, field: &str) -> Result<Option<He
     let Some(cell) = cell else {
         return Ok(None);
     };
-    if !(cell.is_finite() && cell > 0.0) {
-        return Err(SimError::InvalidConfig {
-            field: field.into(),
-            value: f64::from(cell),
-            reason: "must be finite and > 0".into(),
-        });
-    }
+    vw_range::positive(field, cell)?;
     let [dx, dy] = map.cell_size();
     if cell <= dx.max(dy) * 1.01 {
         return Ok(None);

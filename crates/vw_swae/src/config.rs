@@ -162,22 +162,6 @@ impl Default for TrainConfig {
     }
 }
 
-fn finite_pos(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SwaeError::invalid(field, v, "must be finite and > 0"))
-    }
-}
-
-fn finite_nonneg(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(SwaeError::invalid(field, v, "must be finite and >= 0"))
-    }
-}
-
 impl SwaeConfig {
     /// Parses TOML text (unknown fields are an error) and validates it.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
@@ -231,13 +215,7 @@ impl DatasetConfig {
             }
         }
         let f = self.scan_fraction;
-        if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
-            return Err(SwaeError::invalid(
-                "dataset.scan_fraction",
-                f,
-                "must be in [0, 1]",
-            ));
-        }
+        vw_range::unit("dataset.scan_fraction", f)?;
         if self.stages.is_empty() && self.include_scans && f < 1.0 {
             return Err(SwaeError::invalid(
                 "dataset.scan_fraction",
@@ -253,7 +231,7 @@ impl DatasetConfig {
                 "not a bundled testbed scan (1-12, 19)",
             ));
         }
-        finite_nonneg("dataset.edge_margin", f64::from(self.edge_margin))?;
+        vw_range::non_negative("dataset.edge_margin", self.edge_margin)?;
         let c = &self.crop;
         if c.size < 2 || c.size > 1024 {
             return Err(SwaeError::invalid(
@@ -262,7 +240,7 @@ impl DatasetConfig {
                 "must be in 2..=1024",
             ));
         }
-        finite_pos("dataset.crop.cell_size", f64::from(c.cell_size))?;
+        vw_range::positive("dataset.crop.cell_size", c.cell_size)?;
         if let OffMap::Height(h) = c.off_map
             && !h.is_finite()
         {
@@ -311,7 +289,7 @@ impl ModelConfig {
                 ),
             ));
         }
-        finite_pos("model.height_scale", f64::from(self.height_scale))?;
+        vw_range::positive("model.height_scale", self.height_scale)?;
         let s = self.leaky_slope;
         if !(s.is_finite() && (0.0..1.0).contains(&s)) {
             return Err(SwaeError::invalid(
@@ -342,7 +320,7 @@ impl TrainConfig {
                 "must be >= 2 (the Wasserstein term compares batches)",
             ));
         }
-        finite_pos("train.learning_rate", self.learning_rate)?;
+        vw_range::positive("train.learning_rate", self.learning_rate)?;
         let f = self.final_lr_fraction;
         if !(f.is_finite() && f > 0.0 && f <= 1.0) {
             return Err(SwaeError::invalid(
@@ -351,8 +329,8 @@ impl TrainConfig {
                 "must be in (0, 1]",
             ));
         }
-        finite_nonneg("train.l1_weight", f64::from(self.l1_weight))?;
-        finite_nonneg("train.swd_weight", f64::from(self.swd_weight))?;
+        vw_range::non_negative("train.l1_weight", self.l1_weight)?;
+        vw_range::non_negative("train.swd_weight", self.swd_weight)?;
         if self.projections == 0 {
             return Err(SwaeError::invalid("train.projections", 0, "must be > 0"));
         }

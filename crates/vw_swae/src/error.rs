@@ -77,6 +77,12 @@ pub enum SwaeError {
     Tensor(String),
 }
 
+impl From<vw_range::RangeError> for SwaeError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::invalid(e.field, e.value, e.rule.reason())
+    }
+}
+
 impl SwaeError {
     /// Shorthand for [`SwaeError::InvalidConfig`].
     pub fn invalid(

@@ -25,7 +25,7 @@ impl Pose2 {
 }
 
 /// What a crop cell that falls off the map reads.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(rename_all = "snake_case")]
 pub enum OffMap {
     /// The height of the nearest point on the map's edge.
@@ -35,7 +35,7 @@ pub enum OffMap {
 }
 
 /// Shape of the local crop.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct CropConfig {
     /// Cells per side. Default 64.
@@ -83,13 +83,7 @@ impl CropSampler {
                 "a crop needs at least 2 x 2 cells",
             ));
         }
-        if !(config.cell_size.is_finite() && config.cell_size > 0.0) {
-            return Err(TerrainError::invalid(
-                "cell_size",
-                config.cell_size,
-                "must be finite and > 0",
-            ));
-        }
+        vw_range::positive("cell_size", config.cell_size)?;
         if let OffMap::Height(h) = config.off_map
             && !h.is_finite()
         {

@@ -10,7 +10,7 @@ use crate::heightmap::Heightmap;
 pub const FLAT_HEIGHT: f32 = 0.0;
 
 /// Interpolation weights `w = k / N` of the curriculum's stages, easiest first.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct Curriculum {
     /// One weight in `[0, 1]` per stage. Default `[0.25, 0.5, 0.75, 1.0]` (the paper's four).
@@ -93,9 +93,5 @@ pub fn interpolate(rugged: &Heightmap, w: f32) -> Result<Heightmap> {
 }
 
 fn check_weight(w: f32) -> Result<()> {
-    if (0.0..=1.0).contains(&w) {
-        Ok(())
-    } else {
-        Err(TerrainError::invalid("weight", w, "must be in [0, 1]"))
-    }
+    Ok(vw_range::unit("weight", w)?)
 }

@@ -95,7 +95,7 @@ pub enum TerrainError {
     #[error("invalid parameter `{name}` = {value}: {reason}")]
     InvalidParameter {
         /// The parameter's name as it appears in the config file.
-        name: &'static str,
+        name: String,
         /// Its value, printed.
         value: String,
         /// The rule it breaks.
@@ -142,6 +142,16 @@ pub enum TerrainError {
 /// Shorthand for results of this crate.
 pub type Result<T> = std::result::Result<T, TerrainError>;
 
+impl From<vw_range::RangeError> for TerrainError {
+    fn from(e: vw_range::RangeError) -> Self {
+        Self::InvalidParameter {
+            name: e.field,
+            value: e.value,
+            reason: e.rule.reason(),
+        }
+    }
+}
+
 impl TerrainError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Self::Io {
@@ -156,7 +166,7 @@ impl TerrainError {
         reason: &'static str,
     ) -> Self {
         Self::InvalidParameter {
-            name,
+            name: name.into(),
             value: value.to_string(),
             reason,
         }

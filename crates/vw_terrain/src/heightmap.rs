@@ -131,13 +131,7 @@ impl Heightmap {
     /// A grid covering `extent` with samples about `cell_size` metres apart
     /// (rounded so the samples land exactly on both edges), all at `height`.
     pub fn with_cell_size(extent: [f32; 2], cell_size: f32, height: f32) -> Result<Self> {
-        if !(cell_size.is_finite() && cell_size > 0.0) {
-            return Err(TerrainError::invalid(
-                "cell_size",
-                cell_size,
-                "must be finite and > 0",
-            ));
-        }
+        vw_range::positive("cell_size", cell_size)?;
         validate_grid(2, 2, extent)?;
         let samples = |e: f32| ((e / cell_size).round() as usize).max(1) + 1;
         Self::flat(samples(extent[0]), samples(extent[1]), extent, height)

@@ -154,13 +154,7 @@ impl TerrainPreset {
 
     /// Checks the weight and the source's parameters.
     pub fn validate(&self) -> Result<()> {
-        if !(0.0..=1.0).contains(&self.weight) {
-            return Err(TerrainError::invalid(
-                "weight",
-                self.weight,
-                "must be in [0, 1]",
-            ));
-        }
+        vw_range::unit("weight", self.weight)?;
         match &self.source {
             TerrainSource::RockField { config } => config.validate(),
             TerrainSource::ScanPatches {

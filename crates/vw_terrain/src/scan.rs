@@ -96,13 +96,7 @@ impl ScanConfig {
                 "must be in (0, 1]",
             ));
         }
-        if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
-            return Err(TerrainError::invalid(
-                "wall_margin",
-                self.wall_margin,
-                "must be finite and > 0",
-            ));
-        }
+        vw_range::positive("wall_margin", self.wall_margin)?;
         if self.fill_iterations > MAX_FILL_ITERATIONS {
             return Err(TerrainError::invalid(
                 "fill_iterations",

@@ -15,7 +15,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::TerrainError;
 use crate::grid_ops::{Grid, box_mean, components, fill_small_holes, opening};
 
 /// Parameters of the cleaning. Lengths in metres, areas in square metres. Defaults are
@@ -94,9 +93,7 @@ impl CleanConfig {
             ("floor_depth", self.floor_depth),
         ];
         for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(TerrainError::invalid(name, v, "must be finite and > 0"));
-            }
+            vw_range::positive(name, v)?;
         }
         let non_negative = [
             ("smooth_fraction", self.smooth_fraction),
@@ -107,9 +104,7 @@ impl CleanConfig {
             ("min_area", self.min_area),
         ];
         for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TerrainError::invalid(name, v, "must be finite and >= 0"));
-            }
+            vw_range::non_negative(name, v)?;
         }
         Ok(())
     }
