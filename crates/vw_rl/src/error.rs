@@ -50,6 +50,9 @@ pub enum RlError {
         /// The parser's message.
         message: String,
     },
+    /// A config could not be written as TOML (or its choices would not read back as it).
+    #[error("cannot write the run config as TOML: {0}")]
+    ConfigWrite(String),
     /// Reading or writing a file failed.
     #[error("{action} {}: {source}", path.display())]
     Io {

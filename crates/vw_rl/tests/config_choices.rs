@@ -152,3 +152,17 @@ fn a_config_that_names_another_learner_or_none_is_refused() {
         }
     );
 }
+
+/// An option the defaults set but the config leaves unset has no TOML spelling: writing
+/// its choices is an error that names it, not a file that reads back as something else.
+#[test]
+fn choices_toml_cannot_say_are_an_error_naming_the_key() {
+    let mut cfg = TrainConfig::default();
+    cfg.ppo.target_kl = None;
+    let e = cfg.to_choices_toml().unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "cannot write the run config as TOML: ppo.target_kl unset where the defaults set it: \
+         TOML cannot say so"
+    );
+}

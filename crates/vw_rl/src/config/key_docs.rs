@@ -154,10 +154,7 @@ fn pascal(key: &str) -> String {
 }
 
 fn no_doc(message: String) -> RlError {
-    RlError::ConfigParse {
-        origin: "the config's docs".into(),
-        message,
-    }
+    RlError::ConfigWrite(message)
 }
 
 #[cfg(test)]

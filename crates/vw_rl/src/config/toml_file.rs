@@ -164,10 +164,7 @@ pub(super) fn table_of<T: serde::Serialize>(value: &T) -> Result<Table> {
 }
 
 fn serialise_error(message: String) -> RlError {
-    RlError::ConfigParse {
-        origin: "the config, written as TOML".into(),
-        message,
-    }
+    RlError::ConfigWrite(message)
 }
 
 /// A config text or table that does not read (`origin` names it).
