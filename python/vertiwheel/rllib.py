@@ -138,7 +138,7 @@ def ppo_config(
     env_config: Optional[Dict[str, Any]] = None,
 ) -> PPOConfig:
     """PPO close to ``vw train``'s ``rl`` run where RLlib has the knob (assets/policy/
-    config.toml): 64-64 tanh actor and critic, lr 3e-4, gamma 0.99, lambda 0.95, clip
+    resolved_config.toml): 64-64 tanh actor and critic, lr 3e-4, gamma 0.99, lambda 0.95, clip
     0.2, entropy 1e-3, grad clip 0.5, 10 epochs, observations standardised
     (``MeanStdFilter``, as ``ppo.norm_obs``). A train batch is
     ``num_env_runners * envs_per_runner * rollout_length`` env steps, in 8 minibatches.
