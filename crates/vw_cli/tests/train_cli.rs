@@ -202,3 +202,24 @@ fn upgrade_rewrites_an_old_run_config_once() {
         stderr(&bad)
     );
 }
+
+/// `vw train config` prints a learner's defaults as a config that reads back as them;
+/// an unknown learner is refused by name.
+#[test]
+fn train_config_prints_the_defaults_as_a_config_that_reads_back() {
+    for learner in vw_policy::Learner::ALL {
+        let out = vw(&["train", "config", "--learner", learner.name()]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8(out.stdout).unwrap();
+        let back = vw_rl::TrainConfig::from_toml(&text, "vw train config").unwrap();
+        assert_eq!(back, vw_rl::TrainConfig::for_learner(learner));
+        assert!(text.contains("# Discount.\ngamma = 0.99\n"), "{text}");
+    }
+    let out = vw(&["train", "config", "--learner", "ppo"]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("unknown learner `ppo`"),
+        "{}",
+        stderr(&out)
+    );
+}
