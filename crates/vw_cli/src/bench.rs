@@ -45,7 +45,7 @@ pub struct SimBenchArgs {
     /// Independent vehicles for the multi-core measurement.
     #[arg(long, default_value_t = 4)]
     vehicles: usize,
-    /// Also run the fidelity check (default settings vs a 1 ms / 16-iteration reference).
+    /// Also run the fidelity check (these settings vs the gold model: 1 ms, 16 iterations).
     #[arg(long)]
     fidelity: bool,
     /// Also measure the speed/fidelity trade-off table (timestep, iterations, prediction
@@ -246,11 +246,10 @@ fn fidelity_scenarios(model: &VehicleModel) -> Result<Vec<Scenario>> {
     ])
 }
 
-/// The fidelity reference: the reference model (`SimConfig::reference`, the simulator's
-/// defaults before the speed work) at a 1 ms step and 16 solver iterations, with `base`'s
-/// controller, fault and spawn settings.
+/// The fidelity reference: the gold model (`SimConfig::gold`, the reference colliders at a
+/// 1 ms step and 16 solver iterations), with `base`'s controller, fault and spawn settings.
 fn reference_config(base: &SimConfig) -> SimConfig {
-    let reference = SimConfig::reference();
+    let gold = SimConfig::gold();
     SimConfig {
         controller: base.controller,
         fault: base.fault,
@@ -258,10 +257,8 @@ fn reference_config(base: &SimConfig) -> SimConfig {
         spawn_clearance: base.spawn_clearance,
         flip_tilt_deg: base.flip_tilt_deg,
         gravity: base.gravity,
-        ..reference
+        ..gold
     }
-    .with_physics_dt(0.001)
-    .with_solver_iterations(16)
 }
 
 fn fidelity(
@@ -341,7 +338,7 @@ fn bench_sim(a: &SimBenchArgs, assets: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The fidelity rows of `cfg` against the reference model at 1 ms, and with
+/// The fidelity rows of `cfg` against the gold model (1 ms, 16 iterations), and with
 /// `--tradeoff` the speed/fidelity table.
 fn fidelity_and_tradeoff(
     a: &SimBenchArgs,
@@ -350,7 +347,7 @@ fn fidelity_and_tradeoff(
     stage4: &Heightmap,
     log: &dyn Fn(&str),
 ) -> Result<(Vec<FidelityRow>, Option<Vec<TradeoffRow>>)> {
-    log("fidelity reference runs ...");
+    log("fidelity: gold runs ...");
     let scenarios = fidelity_scenarios(model)?;
     let refc = reference_config(cfg);
     let reference = scenarios
@@ -397,7 +394,7 @@ fn print_report(a: &SimBenchArgs, cfg: &SimConfig, report: &Report) {
         p.vehicles, p.one_core_steps_per_s, p.two_core_steps_per_s, p.scaling_2_cores
     );
     if let Some(f) = &report.fidelity {
-        println!("fidelity vs reference (1 ms, 16 iterations), final state:");
+        println!("fidelity vs gold (1 ms, 16 iterations, meshes), final state:");
         for r in f {
             println!(
                 "  {:<10} {:>7.4} m  {:>6.3} deg  {}",

@@ -1,11 +1,11 @@
 //! `vw bench env`: environment control steps per second (physics, control, crop, reward),
-//! a simulator profile (`--profile`, default `fast`) beside the reference model
-//! (`sim.profile = "reference"`, the default) in the same run; `--variety` times terrain
+//! a simulator profile (`--profile`, default `converged`, the default) beside the old
+//! reference model (`sim.profile = "reference"`) in the same run; `--variety` times terrain
 //! variety (a map drawn per episode) instead of the fixed generated course.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 use vw_env::{EnvConfig, Policy, ResetOptions, RockCrawlEnv, TerrainChoice, VarietyConfig, VecEnv};
@@ -32,9 +32,14 @@ pub struct EnvBenchArgs {
     /// Environments in the vector env.
     #[arg(long, default_value_t = 8)]
     envs: usize,
-    /// Simulator profile timed beside the reference model: fast or reference.
-    #[arg(long, default_value = "fast")]
+    /// Simulator profile timed beside the old reference model: converged (the default),
+    /// reference, fast or gold.
+    #[arg(long, default_value = "converged")]
     profile: SimProfile,
+    /// A simulator config TOML timed instead of `--profile` (`vw_sim::SimConfig`'s keys,
+    /// `profile` naming the defaults they override).
+    #[arg(long, conflicts_with = "profile")]
+    sim_config: Option<PathBuf>,
     /// Terrain variety with its default settings (`[env.terrain] kind = "variety"`)
     /// instead of the generated course.
     #[arg(long)]
@@ -72,13 +77,16 @@ struct EnvBench {
     stage: usize,
     /// `generated` or `variety`.
     terrain: &'static str,
-    /// The profile timed (`--profile`).
+    /// The profile timed (`--profile`), or the one `--sim-config` starts from.
     profile: SimProfile,
+    /// The simulator settings timed, every key.
+    sim: SimConfig,
     /// `steps_per_s_1env` of that profile.
     env_steps_per_s_1env: f64,
     /// The same for the reference model, measured in the same run.
     reference_env_steps_per_s_1env: f64,
-    /// `env_steps_per_s_1env / reference_env_steps_per_s_1env`.
+    /// Median over the timing runs of this profile's steps/s over the reference's, the
+    /// two run alternately (so not quite `env_steps_per_s_1env / reference_...`).
     speedup_1env: f64,
     /// `steps_per_s_vector` of that profile.
     env_steps_per_s_vector: f64,
@@ -92,8 +100,12 @@ struct EnvBench {
 }
 
 pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
+    let sim = match &args.sim_config {
+        Some(path) => read_sim_config(path)?,
+        None => SimConfig::profile(args.profile),
+    };
     let mut config = EnvConfig {
-        sim: SimConfig::profile(args.profile),
+        sim,
         ..EnvConfig::stage(args.stage)
     };
     if args.variety {
@@ -104,15 +116,26 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
         sim: SimConfig::reference(),
         ..config.clone()
     };
-    let timing = time_config(args, &config, &terrain, assets)?;
-    let reference = time_config(args, &reference_config, &terrain, assets)?;
+    // The single-env runs of the two alternate, so that a machine whose speed drifts
+    // (shared cores) slows both alike; the speed-up is the median of the paired ratios.
+    let mut one = OneEnv::new(args, &config, &terrain, assets)?;
+    let mut reference_one = OneEnv::new(args, &reference_config, &terrain, assets)?;
+    let mut ratios = Vec::new();
+    for r in 0..args.repeats.max(1) {
+        let wall = one.run(args, r)?;
+        ratios.push(reference_one.run(args, r)? / wall);
+    }
+    let speedup_1env = median(&mut ratios);
+    let timing = time_config(args, &config, one, assets)?;
+    let reference = time_config(args, &reference_config, reference_one, assets)?;
     let result = EnvBench {
         stage: args.stage,
         terrain: if args.variety { "variety" } else { "generated" },
-        profile: args.profile,
+        profile: config.sim.profile,
+        sim: config.sim,
         env_steps_per_s_1env: timing.steps_per_s_1env,
         reference_env_steps_per_s_1env: reference.steps_per_s_1env,
-        speedup_1env: timing.steps_per_s_1env / reference.steps_per_s_1env,
+        speedup_1env,
         env_steps_per_s_vector: timing.steps_per_s_vector,
         real_time_factor_1env: timing.steps_per_s_1env * f64::from(config.sim.control_dt),
         num_envs: args.envs,
@@ -128,32 +151,50 @@ pub fn run(args: &EnvBenchArgs, assets: &Path) -> Result<()> {
     Ok(())
 }
 
-fn time_config(
-    args: &EnvBenchArgs,
-    config: &EnvConfig,
-    terrain: &Heightmap,
-    assets: &Path,
-) -> Result<EnvTiming> {
-    let repeats = args.repeats.max(1);
-    // One environment, driven by the optimistic planner so the vehicle really moves.
-    let mut env = if args.variety {
-        RockCrawlEnv::new(config.clone(), assets)?
-    } else {
-        RockCrawlEnv::with_terrain(config.clone(), terrain)?
-    };
-    let mut policy = OptimisticPlanner::default();
-    let (mut wall, mut cpu, mut resets) = (Vec::new(), Vec::new(), Vec::new());
-    for r in 0..repeats {
-        let (mut obs, _) = env.reset(Some(r as u64), ResetOptions::default())?;
+/// One environment driven by the optimistic planner (so the vehicle really moves),
+/// timed run by run.
+struct OneEnv {
+    env: RockCrawlEnv,
+    policy: OptimisticPlanner,
+    wall: Vec<f64>,
+    cpu: Vec<f64>,
+    resets: Vec<f64>,
+}
+
+impl OneEnv {
+    fn new(
+        args: &EnvBenchArgs,
+        config: &EnvConfig,
+        terrain: &Heightmap,
+        assets: &Path,
+    ) -> Result<Self> {
+        let env = if args.variety {
+            RockCrawlEnv::new(config.clone(), assets)?
+        } else {
+            RockCrawlEnv::with_terrain(config.clone(), terrain)?
+        };
+        Ok(Self {
+            env,
+            policy: OptimisticPlanner::default(),
+            wall: Vec::new(),
+            cpu: Vec::new(),
+            resets: Vec::new(),
+        })
+    }
+
+    /// Timing run `r` (`args.steps` control steps from reset seed `r`, resets untimed);
+    /// returns its wall seconds.
+    fn run(&mut self, args: &EnvBenchArgs, r: usize) -> Result<f64> {
+        let (mut obs, _) = self.env.reset(Some(r as u64), ResetOptions::default())?;
         let mut watch = Stopwatch::new();
         watch.resume();
         for _ in 0..args.steps {
-            let s = env.step(policy.act(&obs)?)?;
+            let s = self.env.step(self.policy.act(&obs)?)?;
             obs = if s.terminated || s.truncated {
                 watch.pause();
                 let started = std::time::Instant::now();
-                let first = env.reset(None, ResetOptions::default())?.0;
-                resets.push(started.elapsed().as_secs_f64());
+                let first = self.env.reset(None, ResetOptions::default())?.0;
+                self.resets.push(started.elapsed().as_secs_f64());
                 watch.resume();
                 first
             } else {
@@ -161,9 +202,27 @@ fn time_config(
             };
         }
         watch.pause();
-        wall.push(watch.wall_s());
-        cpu.extend(watch.cpu_s());
+        self.wall.push(watch.wall_s());
+        self.cpu.extend(watch.cpu_s());
+        Ok(watch.wall_s())
     }
+}
+
+/// The figures of one configuration: its single-env runs (`one`, already timed), then the
+/// vector env on every core.
+fn time_config(
+    args: &EnvBenchArgs,
+    config: &EnvConfig,
+    one: OneEnv,
+    assets: &Path,
+) -> Result<EnvTiming> {
+    let repeats = args.repeats.max(1);
+    let OneEnv {
+        mut wall,
+        mut cpu,
+        mut resets,
+        ..
+    } = one;
     let wall_s = median(&mut wall);
     let cpu_s = (cpu.len() == repeats).then(|| median(&mut cpu));
     let one = args.steps as f64 / wall_s;
@@ -211,6 +270,17 @@ fn time_config(
     })
 }
 
+/// A simulator config file, checked.
+fn read_sim_config(path: &Path) -> Result<SimConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let sim: SimConfig =
+        toml::from_str(&text).with_context(|| format!("cannot parse {}", path.display()))?;
+    sim.validate()
+        .with_context(|| format!("invalid simulator config {}", path.display()))?;
+    Ok(sim)
+}
+
 fn print_text(args: &EnvBenchArgs, r: &EnvBench) {
     println!(
         "RockCrawl-v0 stage {}, {} terrain ({} control steps per run, median of {}; resets untimed):",
@@ -219,7 +289,10 @@ fn print_text(args: &EnvBenchArgs, r: &EnvBench) {
         args.steps,
         args.repeats.max(1)
     );
-    let name = format!("{:?}", r.profile).to_lowercase();
+    let name = match &args.sim_config {
+        Some(path) => path.display().to_string(),
+        None => r.profile.name().to_string(),
+    };
     for (name, t) in [(name.as_str(), &r.timing), ("reference", &r.reference)] {
         println!(
             "  {name:<9} 1 env: {:>7.0} env steps/s wall, {:>7.0} per CPU-second; \

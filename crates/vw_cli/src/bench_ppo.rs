@@ -24,9 +24,9 @@ pub struct PpoBenchArgs {
     /// Policy decisions to time.
     #[arg(long, default_value_t = 300)]
     decisions: usize,
-    /// Simulator profile of the timed training, beside the reference model: fast or
-    /// reference.
-    #[arg(long, default_value = "fast")]
+    /// Simulator profile of the timed training, beside the old reference model:
+    /// converged (the default), reference, fast or gold.
+    #[arg(long, default_value = "converged")]
     profile: vw_sim::SimProfile,
 }
 

@@ -43,8 +43,9 @@ pub struct SoakArgs {
     /// Policy directory of the learned actions [default: ASSETS/policy, the bundled rl].
     #[arg(long)]
     policy: Option<PathBuf>,
-    /// Simulator profile of every stage: reference (the env's default) or fast.
-    #[arg(long, default_value = "reference")]
+    /// Simulator profile of every stage: converged (the env's default), reference, fast
+    /// or gold.
+    #[arg(long, default_value = "converged")]
     profile: SimProfile,
     /// Seed of the random actions and of each stage's first reset.
     #[arg(long, default_value_t = 0)]
@@ -331,7 +332,7 @@ fn print_summary(r: &SoakReport) {
         r.env_steps_per_s,
         r.num_envs,
         r.threads,
-        format!("{:?}", r.profile).to_lowercase(),
+        r.profile.name(),
         r.policy
     );
     println!(

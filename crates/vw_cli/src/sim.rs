@@ -32,7 +32,8 @@ pub struct SimOptions {
     /// Simulator config TOML (fields of `vw_sim::SimConfig`; missing ones default).
     #[arg(long, conflicts_with = "profile")]
     pub config: Option<PathBuf>,
-    /// Simulator profile: reference (the default) or fast.
+    /// Simulator profile: converged (the default), reference (the old default), fast or
+    /// gold (the converged model, about 7x the reference's cost).
     #[arg(long)]
     pub profile: Option<vw_sim::SimProfile>,
     /// Override the physics step (s).

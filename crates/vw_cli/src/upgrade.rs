@@ -58,7 +58,7 @@ fn upgrade_files(path: &Path) -> Result<Vec<PathBuf>> {
 fn upgrade_checkpoint(dir: &Path) -> Result<Vec<PathBuf>> {
     let (config, manifest) = read_manifest(dir)?;
     if manifest.version == VERSION {
-        return Ok(Vec::new());
+        return rewrite_stale_choices(dir, &config);
     }
     let resolved = dir.join(RESOLVED_CONFIG_FILE);
     vw_files::write_atomic(&resolved, config.to_toml()?.as_bytes())?;
@@ -77,6 +77,18 @@ fn upgrade_checkpoint(dir: &Path) -> Result<Vec<PathBuf>> {
         );
     }
     Ok(vec![resolved, manifest_path, choices])
+}
+
+/// A checkpoint of today's format whose `config.toml` no longer reads as the config it
+/// resumes from (written when another simulator profile was the default, whose keys it
+/// left out): the choices rewritten from `resolved_config.toml`, which is the authority.
+fn rewrite_stale_choices(dir: &Path, config: &TrainConfig) -> Result<Vec<PathBuf>> {
+    let choices = dir.join(CONFIG_FILE);
+    if choices.exists() && TrainConfig::from_file(&choices).ok().as_ref() == Some(config) {
+        return Ok(Vec::new());
+    }
+    vw_files::write_atomic(&choices, config.to_choices_toml()?.as_bytes())?;
+    Ok(vec![choices])
 }
 
 /// A manifest's text with its top-level `"version": <from>` set to [`VERSION`], all else

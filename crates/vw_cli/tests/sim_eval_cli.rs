@@ -168,6 +168,46 @@ fn benchmarks_print_one_json_object_with_the_documented_keys() {
     }
 }
 
+/// `vw bench env --sim-config` times the file's settings (reported back, every key) beside
+/// the reference; a file that does not parse or validate is an error naming it.
+#[test]
+fn bench_env_times_a_simulator_config_file_and_refuses_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("sim.toml");
+    std::fs::write(&good, "profile = \"fast\"\nsolver_iterations = 12\n").unwrap();
+    let args = |path: &str| {
+        vw(&[
+            "bench",
+            "env",
+            "--json",
+            "--steps",
+            "5",
+            "--repeats",
+            "1",
+            "--envs",
+            "1",
+            "--sim-config",
+            path,
+        ])
+    };
+    let env: serde_json::Value = serde_json::from_str(&ok(&args(good.to_str().unwrap()))).unwrap();
+    assert_eq!(env["profile"].as_str(), Some("fast"));
+    assert_eq!(env["sim"]["solver_iterations"].as_u64(), Some(12));
+    assert_eq!(env["sim"]["physics_dt"].as_f64(), Some(0.01));
+    for (text, says) in [
+        ("solver_iterations = 0\n", "solver_iterations"),
+        ("solver_iteration = 8\n", "solver_iteration"),
+    ] {
+        std::fs::write(&good, text).unwrap();
+        let out = args(good.to_str().unwrap());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains("sim.toml") && err.contains(says),
+            "{err}"
+        );
+    }
+}
+
 /// A short `vw bench soak` (4 000 steps, every stage, random then learned actions) runs
 /// the long soak's checks and reports them: no panic, memory sampled after each block.
 #[test]

@@ -203,6 +203,34 @@ fn upgrade_rewrites_an_old_run_config_once() {
     );
 }
 
+/// A current checkpoint whose `config.toml` was written when another simulator profile
+/// was the default (its profile left out) gets its choices rewritten from the resolved
+/// config, once; the resolved config and the model are untouched.
+#[test]
+fn upgrade_rewrites_choices_written_under_another_default_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policy");
+    for entry in std::fs::read_dir(&src).unwrap() {
+        let p = entry.unwrap().path();
+        std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    let choices = dir.path().join("config.toml");
+    std::fs::write(&choices, "learner = \"rl\"\n").unwrap();
+    let resolved = std::fs::read(dir.path().join("resolved_config.toml")).unwrap();
+    let path = dir.path().to_str().unwrap();
+    let out = vw(&["upgrade", path]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("rewrote"));
+    let text = std::fs::read_to_string(&choices).unwrap();
+    assert!(text.contains("profile = \"reference\""), "{text}");
+    assert_eq!(
+        std::fs::read(dir.path().join("resolved_config.toml")).unwrap(),
+        resolved
+    );
+    let again = vw(&["upgrade", path]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("already in today's layout"));
+}
+
 /// `vw train config` prints a learner's defaults as a config that reads back as them;
 /// an unknown learner is refused by name.
 #[test]

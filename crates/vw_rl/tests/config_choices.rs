@@ -94,14 +94,22 @@ fn the_simulator_keys_are_written_against_their_profile() {
         ],
         "{text}"
     );
-    // On the reference profile a changed key is written without `profile`.
+    // On the default profile a changed key is written without `profile`.
     let mut cfg = TrainConfig::default();
     cfg.env.sim.gravity = 9.7;
-    assert_eq!(cfg.env.sim.profile, SimProfile::Reference);
+    assert_eq!(cfg.env.sim.profile, SimProfile::Converged);
     let text = round_trip(&cfg);
     assert_eq!(
         keys(&text),
         ["learner = \"rl\"", "[env.sim]", "gravity = 9.7"],
+        "{text}"
+    );
+    // The old default is a profile like any other: named.
+    cfg.env.sim = SimConfig::reference();
+    let text = round_trip(&cfg);
+    assert_eq!(
+        keys(&text),
+        ["learner = \"rl\"", "[env.sim]", "profile = \"reference\""],
         "{text}"
     );
 }

@@ -1,4 +1,4 @@
-//! The simulator's settings, with the two profiles they can start from.
+//! The simulator's settings, with the named profiles they can start from.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,28 +11,50 @@ use crate::terrain_collider::{TerrainColliderConfig, TerrainShape};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SimProfile {
-    /// [`SimConfig::reference`], the default: 5 ms steps, wheels and chassis against
-    /// triangle meshes; the model every committed result was measured on.
+    /// [`SimConfig::converged`], the default: the cheapest profile whose task outcomes
+    /// (the planners' expected successes under start jitter, every stage) lie inside
+    /// [`SimProfile::Gold`]'s 95 % intervals (docs/BENCHMARKS.md, "Convergence").
     #[default]
+    Converged,
+    /// [`SimConfig::reference`]: 5 ms steps of 4 solver iterations, wheels and chassis
+    /// against triangle meshes; the default until the convergence study, kept by name so
+    /// that results measured on it can be reproduced. Its 4 iterations climb rocks more
+    /// easily than any refined setting.
     Reference,
     /// [`SimConfig::fast`]: 10 ms steps of 8 solver substeps, the wheels' contacts
-    /// computed on the grid ([`TerrainShape::Surface`]), the chassis on an 8 cm copy;
-    /// about 2.8x the reference's real-time factor and within 2 cm / 2 deg of it on the
-    /// fidelity drives (docs/BENCHMARKS.md). Not the default: the speed issue's targets
-    /// are not met, so every result stays on the reference.
+    /// computed on the grid ([`TerrainShape::Surface`]), the chassis on an 8 cm copy.
     Fast,
+    /// [`SimConfig::gold`]: the reference colliders at 1 ms steps of 16 iterations, the
+    /// converged model every other profile is judged against (about 7x the reference's
+    /// cost); confirmed against 0.5 ms and 32 iterations.
+    Gold,
+}
+
+impl SimProfile {
+    /// Every profile, default first.
+    pub const ALL: [SimProfile; 4] = [Self::Converged, Self::Reference, Self::Fast, Self::Gold];
+
+    /// The profile's name in TOML and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::Reference => "reference",
+            Self::Fast => "fast",
+            Self::Gold => "gold",
+        }
+    }
 }
 
 impl std::str::FromStr for SimProfile {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        match s {
-            "reference" => Ok(Self::Reference),
-            "fast" => Ok(Self::Fast),
-            other => Err(format!(
-                "unknown simulator profile {other:?} (reference, fast)"
-            )),
-        }
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|p| p.name()).collect();
+                format!("unknown simulator profile {s:?} ({})", names.join(", "))
+            })
     }
 }
 
@@ -43,13 +65,14 @@ impl std::str::FromStr for SimProfile {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, documented::DocumentedFields)]
 #[serde(remote = "Self", default, deny_unknown_fields)]
 pub struct SimConfig {
-    /// The defaults this config started from; default [`SimProfile::Reference`].
+    /// The defaults this config started from; default [`SimProfile::Converged`].
     pub profile: SimProfile,
-    /// Physics step (s); default 0.005 (200 Hz; the fast profile: 0.01).
+    /// Physics step (s); default 0.01 (100 Hz; the reference profile: 0.005, gold: 0.001).
     pub physics_dt: f32,
     /// Control step (s), a whole multiple of `physics_dt`; default 0.1 (10 Hz).
     pub control_dt: f32,
-    /// Solver iterations (rapier substeps) per physics step; default 4 (rapier's default).
+    /// Solver iterations (rapier substeps) per physics step; default 20 (the reference
+    /// profile: 4, rapier's default; fast: 8; gold: 16).
     pub solver_iterations: usize,
     /// Projected Gauss-Seidel sweeps inside each solver iteration; default 1.
     pub pgs_iterations: usize,
@@ -63,8 +86,9 @@ pub struct SimConfig {
     pub warmstart_joints: bool,
     /// Gravity (m/s^2, along -z); default 9.81.
     pub gravity: f32,
-    /// Terrain collider; default [`TerrainColliderConfig::default`] (the fast profile:
-    /// the wheels on [`TerrainShape::Surface`]).
+    /// Terrain collider; default the wheels on [`TerrainShape::Surface`], the chassis on the
+    /// 4 cm mesh (the reference and gold: [`TerrainColliderConfig::default`], meshes; fast:
+    /// the chassis on an 8 cm mesh).
     pub terrain: TerrainColliderConfig,
     /// Low-level controller gains.
     pub controller: ControllerConfig,
@@ -80,9 +104,9 @@ pub struct SimConfig {
 }
 
 impl Default for SimConfig {
-    /// [`SimConfig::reference`].
+    /// [`SimConfig::converged`].
     fn default() -> Self {
-        Self::reference()
+        Self::converged()
     }
 }
 
@@ -113,8 +137,40 @@ impl SimConfig {
     /// The defaults of `profile`.
     pub fn profile(profile: SimProfile) -> Self {
         match profile {
+            SimProfile::Converged => Self::converged(),
             SimProfile::Reference => Self::reference(),
             SimProfile::Fast => Self::fast(),
+            SimProfile::Gold => Self::gold(),
+        }
+    }
+
+    /// The default (`profile = "converged"`): the fast profile's wheel contacts on the grid
+    /// at 10 ms steps of 20 solver iterations, the chassis on the reference's 4 cm mesh.
+    /// The cheapest measured profile whose planners' expected successes under start jitter
+    /// lie inside gold's 95 % intervals on every stage, at 1.1-1.2x the old reference's env
+    /// steps/s (docs/BENCHMARKS.md, "Convergence"). With fewer iterations or the 8 cm
+    /// chassis copy, rocks are climbed more easily than on gold.
+    pub fn converged() -> Self {
+        Self {
+            profile: SimProfile::Converged,
+            solver_iterations: 20,
+            terrain: TerrainColliderConfig {
+                chassis_cell_size: Some(0.04),
+                ..Self::fast().terrain
+            },
+            ..Self::fast()
+        }
+    }
+
+    /// The converged model (`profile = "gold"`): the reference's meshes at 1 ms steps of
+    /// 16 solver iterations. Task outcomes on it agree with 0.5 ms / 32 iterations within
+    /// their intervals; every cheaper profile is judged against it.
+    pub fn gold() -> Self {
+        Self {
+            profile: SimProfile::Gold,
+            physics_dt: 0.001,
+            solver_iterations: 16,
+            ..Self::reference()
         }
     }
 
@@ -137,9 +193,9 @@ impl SimConfig {
         }
     }
 
-    /// The reference model and default (`profile = "reference"`): 5 ms step, 4 solver
-    /// iterations, wheels and chassis against triangle meshes of 2 cm and 4 cm; the
-    /// fidelity benchmark's reference (at a 1 ms step and 16 iterations).
+    /// The old default (`profile = "reference"`): 5 ms step, 4 solver iterations, wheels
+    /// and chassis against triangle meshes of 2 cm and 4 cm. Kept so that results measured
+    /// on it can be reproduced; [`SimConfig::gold`] is the same colliders refined.
     pub fn reference() -> Self {
         Self {
             profile: SimProfile::Reference,
@@ -274,7 +330,12 @@ mod tests {
     #[test]
     fn a_profile_sets_the_defaults_that_keys_then_override() {
         assert_eq!(parse("").unwrap(), SimConfig::default());
-        assert_eq!(SimConfig::default(), SimConfig::reference());
+        assert_eq!(SimConfig::default(), SimConfig::converged());
+        assert_eq!(
+            parse("profile = \"reference\"").unwrap(),
+            SimConfig::reference()
+        );
+        assert_eq!(parse("profile = \"gold\"").unwrap(), SimConfig::gold());
         assert_eq!(parse("profile = \"fast\"").unwrap(), SimConfig::fast());
         let text = "profile = \"fast\"\nsolver_iterations = 6\n[terrain]\nfriction = 0.8";
         let c = parse(text).unwrap();
@@ -284,19 +345,59 @@ mod tests {
             Some(0.08),
             "the profile's, merged"
         );
-        assert_eq!(c.physics_dt, 0.01, "the profile's step, not the default's");
+        assert_eq!(c.physics_dt, 0.01, "the profile's step");
+        let r = parse("profile = \"reference\"\nsolver_iterations = 6").unwrap();
+        assert_eq!(r.physics_dt, 0.005, "the profile's step, not the default's");
         assert_eq!(
             c.terrain.shape,
             TerrainShape::Surface,
             "nested tables merge"
         );
         assert_eq!(c.terrain.friction, 0.8);
-        let d = parse("[terrain]\nfriction = 0.8").unwrap();
+        let d = parse("profile = \"reference\"\n[terrain]\nfriction = 0.8").unwrap();
         assert_eq!(d.terrain.shape, TerrainShape::TriMesh);
-        for c in [SimConfig::default(), SimConfig::fast(), c] {
+        let d = parse("[terrain]\nfriction = 0.8").unwrap();
+        assert_eq!(
+            d.terrain.shape,
+            TerrainShape::Surface,
+            "the default's collider"
+        );
+        for c in SimProfile::ALL
+            .map(SimConfig::profile)
+            .into_iter()
+            .chain([c])
+        {
             let text = toml::to_string(&c).unwrap();
             assert_eq!(parse(&text).unwrap(), c, "{text}");
         }
+    }
+
+    /// The profiles are the settings the convergence study measured
+    /// (docs/results/convergence/, docs/BENCHMARKS.md "Convergence").
+    #[test]
+    fn the_profiles_are_the_measured_settings() {
+        let measured = |text: &str| {
+            let mut t: toml::Table = toml::from_str(text).unwrap();
+            let sim = t.remove("sim").unwrap();
+            SimConfig::deserialize(sim).unwrap()
+        };
+        let dir = "/../../docs/results/convergence/";
+        let read = |name: &str| {
+            let path = format!("{}{dir}{name}/env.toml", env!("CARGO_MANIFEST_DIR"));
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+        };
+        let same = |a: SimConfig, b: SimConfig| {
+            SimConfig {
+                profile: b.profile,
+                ..a
+            } == b
+        };
+        assert!(same(measured(&read("fast_i20_c4")), SimConfig::converged()));
+        assert!(same(measured(&read("gold")), SimConfig::gold()));
+        assert!(same(
+            measured(&read("reference_old")),
+            SimConfig::reference()
+        ));
     }
 
     #[test]
@@ -305,6 +406,11 @@ mod tests {
         assert!(e.contains("physics_td"), "{e}");
         let e = parse("profile = \"fastest\"").unwrap_err().to_string();
         assert!(e.contains("fastest"), "{e}");
+        let e = "fastest".parse::<SimProfile>().unwrap_err();
+        assert!(
+            e.contains("fastest") && e.contains("converged, reference"),
+            "{e}"
+        );
         let e = parse("[terrain]\nfrict = 1.0").unwrap_err().to_string();
         assert!(e.contains("frict"), "{e}");
     }

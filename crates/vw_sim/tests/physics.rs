@@ -1,5 +1,5 @@
 //! Physical properties of the simulated V4W (not implementation details), for each
-//! simulator profile: the reference model (the default) and the fast one.
+//! simulator profile: the default (converged), the old reference model and the fast one.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use vw_sim::scenario::Scenario;
@@ -309,5 +309,6 @@ macro_rules! physics_suite {
     };
 }
 
+physics_suite!(converged, SimConfig::converged());
 physics_suite!(reference, SimConfig::reference());
 physics_suite!(fast, SimConfig::fast());

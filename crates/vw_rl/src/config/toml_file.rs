@@ -127,7 +127,7 @@ impl TrainConfig {
 }
 
 /// `learner`'s defaults as a table, `[env.sim]` left out: the simulator's keys start from
-/// the defaults of their own `profile` (`SimConfig`'s reader), so the reference profile's
+/// the defaults of their own `profile` (`SimConfig`'s reader), so the default profile's
 /// must not lie under a `profile = "fast"`. No learner changes the simulator.
 fn defaults_table(learner: Learner) -> Result<Table> {
     let mut t = table_of(&TrainConfig::for_learner(learner))?;
