@@ -11,7 +11,7 @@ use vw_policy::Agent;
 use vw_rl::checkpoint::{CONFIG_FILE, VERSION, read_manifest};
 use vw_rl::migrate::upgrade_run_table;
 use vw_rl::{LEARNER_KEY, TrainConfig};
-use vw_sim::VehicleModel;
+use vw_sim::{SimConfig, VehicleModel};
 use vw_swae::{FrozenEncoder, SwaeConfig};
 use vw_terrain::{ScanSet, TerrainPreset};
 
@@ -81,6 +81,11 @@ fn load(path: &Path) -> Result<&'static str, String> {
     if name == "env.toml" {
         vw_env::EnvConfig::from_file(path).map_err(|x| e(&x))?;
         return Ok("env config");
+    }
+    if name == "sim.toml" {
+        let sim: SimConfig = toml::from_str(&text).map_err(|x| e(&x))?;
+        sim.validate().map_err(|x| e(&x))?;
+        return Ok("simulator config");
     }
     if name == "planner.toml" {
         PlannersConfig::from_toml(&text, &path.display().to_string()).map_err(|x| e(&x))?;

@@ -202,22 +202,22 @@ fn reports_compare_tilt_over_the_runs_every_approach_completed() {
     );
 }
 
-/// Stage 4, trial 15 of the default evaluation (seed 2024): the optimistic planner wedges
+/// Stage 4, trial 4 of the default evaluation (seed 2024): the optimistic planner wedges
 /// against a rock and stands still for the rest of the 15 s; backing out and turning away
-/// frees it and it reaches the goal. (Picked from the bundled table's trials; should the
-/// course or the physics change, pick another trial where the two differ so. Until the
-/// session-7 course it was stage 3, trial 11.)
+/// frees it and it reaches the goal. (Picked from the default evaluation's trials; should
+/// the course or the physics change, pick another trial where the two differ so. On the
+/// old reference physics it was trial 15, before the session-7 course stage 3, trial 11.)
 #[test]
-fn recovery_frees_the_optimistic_planner_stuck_on_stage4_trial_15() {
+fn recovery_frees_the_optimistic_planner_stuck_on_stage4_trial_4() {
     let config = EvalConfig {
         stages: vec![4],
         ..EvalConfig::default()
     };
-    let seed = config.trial_seed(4, 15);
+    let seed = config.trial_seed(4, 4);
     let env_cfg = EnvConfig::stage(4);
     let run = |factory: &dyn PolicyFactory| {
         let mut env = vw_env::RockCrawlEnv::new(env_cfg.clone(), &asset_dir()).unwrap();
-        vw_eval::run_trial(&mut env, factory.make().as_mut(), 15, seed).unwrap()
+        vw_eval::run_trial(&mut env, factory.make().as_mut(), 4, seed).unwrap()
     };
     let plain = run(&Optimistic::default());
     assert!(!plain.success && plain.termination.is_none(), "{plain:?}");

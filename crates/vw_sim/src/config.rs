@@ -379,25 +379,28 @@ mod tests {
         let measured = |text: &str| {
             let mut t: toml::Table = toml::from_str(text).unwrap();
             let sim = t.remove("sim").unwrap();
-            SimConfig::deserialize(sim).unwrap()
+            <SimConfig as Deserialize>::deserialize(sim).unwrap()
         };
         let dir = "/../../docs/results/convergence/";
         let read = |name: &str| {
             let path = format!("{}{dir}{name}/env.toml", env!("CARGO_MANIFEST_DIR"));
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
         };
-        let same = |a: SimConfig, b: SimConfig| {
-            SimConfig {
-                profile: b.profile,
-                ..a
-            } == b
-        };
-        assert!(same(measured(&read("fast_i20_c4")), SimConfig::converged()));
-        assert!(same(measured(&read("gold")), SimConfig::gold()));
-        assert!(same(
-            measured(&read("reference_old")),
-            SimConfig::reference()
-        ));
+        for (name, profile) in [
+            ("fast_i20_c4", SimConfig::converged()),
+            ("gold", SimConfig::gold()),
+            ("reference_old", SimConfig::reference()),
+        ] {
+            let m = measured(&read(name));
+            assert_eq!(
+                SimConfig {
+                    profile: profile.profile,
+                    ..m
+                },
+                profile,
+                "{name}"
+            );
+        }
     }
 
     #[test]
