@@ -11,7 +11,7 @@ use crate::terrain_collider::{TerrainColliderConfig, TerrainShape};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SimProfile {
-    /// [`SimConfig::converged`], the default: the cheapest profile whose task outcomes
+    /// [`SimConfig::converged`], the default: the cheapest measured profile whose task outcomes
     /// (the planners' expected successes under start jitter, every stage) lie inside
     /// [`SimProfile::Gold`]'s 95 % intervals (docs/BENCHMARKS.md, "Convergence").
     #[default]
@@ -26,7 +26,7 @@ pub enum SimProfile {
     Fast,
     /// [`SimConfig::gold`]: the reference colliders at 1 ms steps of 16 iterations, the
     /// converged model every other profile is judged against (about 7x the reference's
-    /// cost); confirmed against 0.5 ms and 32 iterations.
+    /// cost); checked against 0.5 ms and 32 iterations (docs/BENCHMARKS.md).
     Gold,
 }
 
@@ -147,9 +147,9 @@ impl SimConfig {
     /// The default (`profile = "converged"`): the fast profile's wheel contacts on the grid
     /// at 10 ms steps of 20 solver iterations, the chassis on the reference's 4 cm mesh.
     /// The cheapest measured profile whose planners' expected successes under start jitter
-    /// lie inside gold's 95 % intervals on every stage, at 1.1-1.2x the old reference's env
-    /// steps/s (docs/BENCHMARKS.md, "Convergence"). With fewer iterations or the 8 cm
-    /// chassis copy, rocks are climbed more easily than on gold.
+    /// lie inside gold's 95 % intervals on every stage, at 1.1-1.3x the old reference's env
+    /// steps/s (docs/BENCHMARKS.md, "Convergence"). With the fast profile's 8 cm chassis
+    /// copy stage 4 is climbed more easily than on gold.
     pub fn converged() -> Self {
         Self {
             profile: SimProfile::Converged,
@@ -163,8 +163,9 @@ impl SimConfig {
     }
 
     /// The converged model (`profile = "gold"`): the reference's meshes at 1 ms steps of
-    /// 16 solver iterations. Task outcomes on it agree with 0.5 ms / 32 iterations within
-    /// their intervals; every cheaper profile is judged against it.
+    /// 16 solver iterations; every cheaper profile is judged against it. On stage 4 its
+    /// task outcomes agree with 0.5 ms / 32 iterations within their intervals (the other
+    /// stages: docs/BENCHMARKS.md, "Convergence").
     pub fn gold() -> Self {
         Self {
             profile: SimProfile::Gold,
