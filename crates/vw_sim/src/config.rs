@@ -163,7 +163,7 @@ impl SimConfig {
     }
 
     /// The converged model (`profile = "gold"`): the reference's meshes at 1 ms steps of
-    /// 16 solver iterations; every cheaper profile is judged against it. On stage 4 its
+    /// 16 solver iterations; every cheaper profile is judged against it. On stages 3-4 its
     /// task outcomes agree with 0.5 ms / 32 iterations within their intervals (the other
     /// stages: docs/BENCHMARKS.md, "Convergence").
     pub fn gold() -> Self {
